@@ -25,7 +25,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..fractional._kernels import FASTMATH, stream_step
+from ..fractional._kernels import FASTMATH
+from ..fractional._kernels import stream_step_inline as stream_step
 from ._common import model_torque
 
 GAINS = (

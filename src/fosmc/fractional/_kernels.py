@@ -11,18 +11,18 @@ Layout of ``coef`` (``coef[0]`` is the method id):
 
 ``SOE`` (id 0), eqs. of the module :mod:`fosmc.fractional.streaming`::
 
-    [0, P, c0, c1, rl_gain, order, h, identity, decay[P], a[P], b[P], w[P]]
+    [0, P, c0, c1, rl_gain, order, h, identity, start_gain, decay[P], a[P], b[P], w[P]]
 
     state per channel: [n, x0, x_prev, U[P]]           (stride P + 3)
 
 ``GL`` (id 1), full memory, the reference::
 
-    [1, L, h^-order, caputo, 0, 0, 0, 0, w[L]]
+    [1, L, h^-order, caputo, 0, 0, 0, 0, 0, w[L]]
     state per channel: [n, x0, history[L]]             (stride L + 2)
 
 ``OUSTALOUP`` (id 2), cascaded first-order sections::
 
-    [2, S, gain, caputo, 0, 0, 0, 0, (b0, b1, a1)[S]]
+    [2, S, gain, caputo, 0, 0, 0, 0, 0, (b0, b1, a1)[S]]
     state per channel: [n, x0, (u_prev, y_prev)[S]]    (stride 2 S + 2)
 """
 
@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, uint64
 
-HEADER = 8
+HEADER = 9
 UHEADER = uint64(HEADER)
 ONE, TWO, THREE = uint64(1), uint64(2), uint64(3)
 SOE, GL, OUSTALOUP = 0, 1, 2
@@ -56,43 +56,38 @@ FASTMATH = _FAST = {"reassoc", "contract", "nsz"}
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def _soe_start(coef, st, so, x):
-    """First sample (t = 0) of one SOE channel whose state starts at ``st[so]``."""
-    p = uint64(coef[1])
-    so = uint64(so)
-    st[so + ONE] = x
-    st[so + TWO] = x
-    # The RL derivative is the Caputo one plus x(0) t^-a / Gamma(1-a), the response to
-    # the jump x(0) at t = 0. That jump enters the history like any increment,
-    # U_k = x(0) e^{-s_k t}, so the SOE carries the RL term too (to within tol).
-    # At t = 0 itself the term is infinite; by convention it is taken at t = h.
-    init = x if coef[4] != 0.0 else 0.0
-    su = so + THREE
-    for k in range(p):
-        st[su + k] = init * coef[UHEADER + k]
-    st[so] = 1.0
-    return coef[4] * x * coef[6] ** (-coef[5])
+def _soe_tick(coef, st, so, x):
+    """One sample of the SOE channel whose state starts at ``st[so]``: output, then history.
 
+    The first sample (t = 0, count ``st[so] == 0``, the rest of the state zero) is
+    handled by selects, not by a branch: with no branch around it, the one loop
+    stays vectorised wherever it is inlined (measured 1.7x on the three operators
+    of AFoFxNTSM inside its law). That loop reads each U_k once, adds w_k U_k to
+    the output and updates U_k. Indices are unsigned: numba then drops its
+    negative-index wraparound test, which otherwise blocks vectorisation (4x).
 
-@njit(cache=True, fastmath=_FAST, inline="always")
-def _soe_advance(coef, st, so, x):
-    """Every later sample: output, then the one-term recurrences of the history.
-
-    Indices are unsigned: numba then drops its negative-index wraparound test,
-    which otherwise blocks vectorisation of both loops (a 4x difference).
+    At the first sample the output is the RL term x(0) t^-a / Gamma(1-a) taken at
+    t = h (``start_gain`` x; zero for Caputo and for integrals): the RL derivative
+    is the Caputo one plus the response to the jump x(0) at t = 0, and that jump
+    enters the history like any increment, U_k = x(0) e^{-s_k h}, so the SOE
+    carries the RL term afterwards (to within tol).
     """
     p = uint64(coef[1])
     so = uint64(so)
     su = so + THREE
-    xp = st[so + TWO]
-    y = coef[2] * x + coef[3] * xp
-    ow = UHEADER + THREE * p
-    for k in range(p):
-        y += coef[ow + k] * st[su + k]
+    first = st[so] == 0.0
+    xp = st[so + TWO]  # x_{n-1}; zero at the first sample
+    y = (coef[8] if first else coef[2]) * x + coef[3] * xp
+    jump = x if (first and coef[4] != 0.0) else 0.0  # U_k += x(0) before the decay
+    xa = 0.0 if first else x
     oa = UHEADER + p
     ob = UHEADER + TWO * p
+    ow = UHEADER + THREE * p
     for k in range(p):
-        st[su + k] = coef[UHEADER + k] * st[su + k] + coef[oa + k] * x + coef[ob + k] * xp
+        u = st[su + k]
+        y += coef[ow + k] * u
+        st[su + k] = coef[UHEADER + k] * (u + jump) + coef[oa + k] * xa + coef[ob + k] * xp
+    st[so + ONE] = x if first else st[so + ONE]
     st[so + TWO] = x
     st[so] += 1.0
     return y
@@ -103,9 +98,7 @@ def _soe_step(coef, st, so, x):
     if coef[7] != 0.0:  # order 0: identity
         st[so] += 1.0
         return x
-    if st[so] == 0.0:
-        return _soe_start(coef, st, so, x)
-    return _soe_advance(coef, st, so, x)
+    return _soe_tick(coef, st, so, x)
 
 
 @njit(cache=True)
@@ -153,6 +146,29 @@ def step_one(coef, state, offset, x):
     return _oustaloup_step(coef, state, offset, x)
 
 
+@njit(cache=True, fastmath=_FAST, inline="always")
+def stream_step_inline(coef, state, x, out):
+    """:func:`stream_step`, inlined at numba-IR level into a compiled caller.
+
+    For the control laws, which call it every tick: the SOE loop, inlined, runs
+    about 1.7x faster than behind a call (measured in the AFoFxNTSM law).
+    """
+    k = x.shape[0]
+    stride = state.shape[0] // k
+    if coef[0] == SOE and coef[7] == 0.0:  # the common case, dispatched once
+        for c in range(k):
+            out[c] = _soe_tick(coef, state, c * stride, x[c])
+        return
+    _step_general(coef, state, stride, x, out)
+
+
+@njit(cache=True, fastmath=_FAST)
+def _step_general(coef, state, stride, x, out):
+    """Every case but a running SOE operator; kept out of line."""
+    for c in range(x.shape[0]):
+        out[c] = step_one(coef, state, c * stride, x[c])
+
+
 @njit(cache=True, fastmath=_FAST)
 def stream_step(coef, state, x, out):
     """Advance every channel by one sample.
@@ -168,18 +184,7 @@ def stream_step(coef, state, x, out):
     out : ndarray, shape (k,)
         Receives the operator's value per channel.
     """
-    k = x.shape[0]
-    stride = state.shape[0] // k
-    if int(coef[0]) == SOE and coef[7] == 0.0:  # the common case, dispatched once
-        for c in range(k):
-            so = c * stride
-            if state[so] == 0.0:
-                out[c] = _soe_start(coef, state, so, x[c])
-            else:
-                out[c] = _soe_advance(coef, state, so, x[c])
-        return
-    for c in range(k):
-        out[c] = step_one(coef, state, c * stride, x[c])
+    stream_step_inline(coef, state, x, out)
 
 
 @njit(cache=True, fastmath=_FAST)
@@ -197,16 +202,12 @@ def stream_run(coef, state, xs, ys):
     """
     n_steps, k = xs.shape
     stride = state.shape[0] // k
-    soe = int(coef[0]) == SOE and coef[7] == 0.0
+    soe = coef[0] == SOE and coef[7] == 0.0
     for c in range(k):
         so = c * stride
-        i0 = 0
-        if soe and n_steps > 0:  # dispatch once, not at every sample
-            if state[so] == 0.0:
-                ys[0, c] = _soe_start(coef, state, so, xs[0, c])
-                i0 = 1
-            for i in range(i0, n_steps):
-                ys[i, c] = _soe_advance(coef, state, so, xs[i, c])
+        if soe:  # dispatch once, not at every sample
+            for i in range(n_steps):
+                ys[i, c] = _soe_tick(coef, state, so, xs[i, c])
             continue
         for i in range(n_steps):
             ys[i, c] = step_one(coef, state, so, xs[i, c])

@@ -90,7 +90,8 @@ def soe_plan(
         a = decay * _phi0(z)
         b = -a
         w = ker.weights * rgamma(1.0 - order)
-        head = _header(K.SOE, ker.n_terms, c0, -c0, rl_gain, order, dt, 0.0)
+        start = rl_gain * dt ** (-order)  # the RL term x(0) t^-a / Gamma(1-a) at t = h
+        head = _header(K.SOE, ker.n_terms, c0, -c0, rl_gain, order, dt, 0.0, start)
     else:
         mu = -order
         ker = soe_kernel(1.0 - mu, dt, horizon, tol)

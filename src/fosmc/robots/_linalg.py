@@ -41,3 +41,57 @@ def cholesky_solve(A, b, L, out):
         for k in range(i + 1, n):
             s -= L[k, i] * L[i, i] * out[k]
         out[i] = s
+
+
+@njit(cache=True, inline="always")
+def _solve3(A, b, L, out):
+    """3x3 symmetric positive definite solve by the adjugate, with one refinement step.
+
+    One division and no chain of pivots. The adjugate alone is not backward
+    stable (its error grows like cond(A)^1.5 eps); one step of iterative
+    refinement, x += adj(A) (b - A x) / det, brings it to the cond(A) eps of
+    LDLᵀ as long as that is below 1 (tests/robots/test_linalg.py). So LDLᵀ
+    (``L``, scratch) takes over, and raises if it must, when Sylvester's
+    criterion (a > 0, a d - p² > 0, det > 0) fails in floating point, or when
+    det < 1e-6 a d f (Hadamard's ratio, small only for an ill-conditioned
+    matrix; an inertia matrix is far from it).
+    """
+    a, p, r = A[0, 0], A[0, 1], A[0, 2]
+    d, e = A[1, 1], A[1, 2]
+    f = A[2, 2]
+    c00 = d * f - e * e
+    c01 = r * e - p * f
+    c02 = p * e - r * d
+    c11 = a * f - r * r
+    c12 = p * r - a * e
+    c22 = a * d - p * p
+    det = a * c00 + p * c01 + r * c02
+    if not (a > 0.0 and c22 > 0.0 and det > 1e-6 * a * d * f):
+        cholesky_solve(A, b, L, out)
+        return
+    inv = 1.0 / det
+    b0, b1, b2 = b[0], b[1], b[2]
+    x0 = (c00 * b0 + c01 * b1 + c02 * b2) * inv
+    x1 = (c01 * b0 + c11 * b1 + c12 * b2) * inv
+    x2 = (c02 * b0 + c12 * b1 + c22 * b2) * inv
+    r0 = b0 - (a * x0 + p * x1 + r * x2)
+    r1 = b1 - (p * x0 + d * x1 + e * x2)
+    r2 = b2 - (r * x0 + e * x1 + f * x2)
+    out[0] = x0 + (c00 * r0 + c01 * r1 + c02 * r2) * inv
+    out[1] = x1 + (c01 * r0 + c11 * r1 + c12 * r2) * inv
+    out[2] = x2 + (c02 * r0 + c12 * r1 + c22 * r2) * inv
+
+
+@njit(cache=True, inline="always")
+def spd_solve(A, b, L, out):
+    """Solve A x = b, A symmetric positive definite; ``L`` is (n, n) scratch.
+
+    n = 3 by the adjugate (:func:`_solve3`), which inside the RK4 stage of the
+    simulator is faster than LDLᵀ, whose pivots form a chain of dependent
+    divisions (measured 60 ns a stage on the PUMA; benchmarks/bench_robots.py);
+    any other n by :func:`cholesky_solve`. ``b`` may be ``out``.
+    """
+    if b.shape[0] == 3:
+        _solve3(A, b, L, out)
+    else:
+        cholesky_solve(A, b, L, out)

@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from . import _tree
-from ._linalg import cholesky_solve
+from ._linalg import spd_solve
 from .puma560 import mass_bias_kernel
 
 
@@ -120,4 +120,4 @@ def forward_dynamics(mass_bias, params, q, qd, tau, M, h, L, qdd):
     mass_bias(params, q, qd, M, h)
     for i in range(h.shape[0]):
         h[i] = tau[i] - h[i]
-    cholesky_solve(M, h, L, qdd)
+    spd_solve(M, h, L, qdd)

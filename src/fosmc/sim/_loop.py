@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..robots._linalg import cholesky_solve
+from ..robots._linalg import spd_solve
 
 OK, NONFINITE, Q_BOUND, TAU_BOUND = 0, 1, 2, 3
 
@@ -21,7 +21,7 @@ def _accel(plant, pp, ext, ep, t, q, qd, tau, M, h, L, tx, qdd):
     plant(pp, q, qd, M, h)
     for i in range(q.shape[0]):
         h[i] = tau[i] + tx[i] - h[i]
-    cholesky_solve(M, h, L, qdd)
+    spd_solve(M, h, L, qdd)
 
 
 @njit(cache=False)
