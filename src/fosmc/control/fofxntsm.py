@@ -9,7 +9,8 @@ import numpy as np
 
 from .._validation import check_choice
 from ..fractional import StreamingOperator
-from ._fosmc_law import GAINS, fosmc_law
+from ..fractional._kernels import is_plain_soe
+from ._fosmc_law import GAINS, fosmc_law, fosmc_law_soe
 from .base import Controller, ControllerKernel, register
 
 __all__ = ["AFoFxNTSM", "FoFxNTSM", "FxNTSM"]
@@ -116,7 +117,8 @@ class FoFxNTSM(Controller):
                 horizon=max(horizon, control_dt), tol=self.tol, channels=n_dof,
             )  # fmt: skip
             ops += [op.coefficients, op.state.copy()]
-        return ControllerKernel(fosmc_law, self._gain_vector(control_dt), tuple(ops),
+        law = fosmc_law_soe if all(is_plain_soe(c) for c in ops[::2]) else fosmc_law
+        return ControllerKernel(law, self._gain_vector(control_dt), tuple(ops),
                                 np.zeros(3))  # fmt: skip
 
 

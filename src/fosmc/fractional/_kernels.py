@@ -147,26 +147,24 @@ def step_one(coef, state, offset, x):
 
 
 @njit(cache=True, fastmath=_FAST, inline="always")
-def stream_step_inline(coef, state, x, out):
-    """:func:`stream_step`, inlined at numba-IR level into a compiled caller.
+def soe_step_inline(coef, state, x, out):
+    """:func:`stream_step` for an SOE operator of non-zero order, with no dispatch.
 
-    For the control laws, which call it every tick: the SOE loop, inlined, runs
-    about 1.7x faster than behind a call (measured in the AFoFxNTSM law).
+    Inlined at numba-IR level into a compiled caller that knows its operators
+    are SOE (see ``is_plain_soe``): a control law that calls it every tick. In
+    the AFoFxNTSM law the three operators cost 1.8x less this way than through
+    :func:`stream_step`, whose test of the method, even outside the loop, keeps
+    LLVM from optimising the inlined loops as well (measured; the reason was
+    not pinned down).
     """
-    k = x.shape[0]
-    stride = state.shape[0] // k
-    if coef[0] == SOE and coef[7] == 0.0:  # the common case, dispatched once
-        for c in range(k):
-            out[c] = _soe_tick(coef, state, c * stride, x[c])
-        return
-    _step_general(coef, state, stride, x, out)
-
-
-@njit(cache=True, fastmath=_FAST)
-def _step_general(coef, state, stride, x, out):
-    """Every case but a running SOE operator; kept out of line."""
+    stride = uint64(coef[1]) + THREE
     for c in range(x.shape[0]):
-        out[c] = step_one(coef, state, c * stride, x[c])
+        out[c] = _soe_tick(coef, state, c * stride, x[c])
+
+
+def is_plain_soe(coef: np.ndarray) -> bool:
+    """True if ``coef`` is an SOE operator that :func:`soe_step_inline` may advance."""
+    return int(coef[0]) == SOE and coef[7] == 0.0
 
 
 @njit(cache=True, fastmath=_FAST)
@@ -184,7 +182,14 @@ def stream_step(coef, state, x, out):
     out : ndarray, shape (k,)
         Receives the operator's value per channel.
     """
-    stream_step_inline(coef, state, x, out)
+    k = x.shape[0]
+    stride = state.shape[0] // k
+    if coef[0] == SOE and coef[7] == 0.0:  # the common case, dispatched once
+        for c in range(k):
+            out[c] = _soe_tick(coef, state, c * stride, x[c])
+        return
+    for c in range(k):
+        out[c] = step_one(coef, state, c * stride, x[c])
 
 
 @njit(cache=True, fastmath=_FAST)

@@ -17,15 +17,26 @@ from numba import njit
 
 from . import _tree
 from ._linalg import spd_solve
-from .puma560 import mass_bias_kernel
+from .puma560 import forward_kernel, mass_bias_kernel
 
 
 class DynamicsKernel(NamedTuple):
-    """A compiled ``mass_bias(params, q, qd, M, h)`` and its ``params``, for ``n_dof`` joints."""
+    """A compiled ``mass_bias(params, q, qd, M, h)`` and its ``params``, for ``n_dof`` joints.
+
+    ``forward``, if given, is a compiled forward dynamics with the signature of
+    :func:`forward_dynamics`, ``forward(mass_bias, params, q, qd, tau, M, h, L, qdd)``,
+    specialised to this model (it may ignore ``mass_bias`` and the scratch);
+    :meth:`forward_dynamics` returns it, or the generic one.
+    """
 
     mass_bias: object
     params: np.ndarray
     n_dof: int
+    forward: object = None
+
+    def forward_dynamics(self):
+        """The compiled forward dynamics of this model (see the class docstring)."""
+        return forward_dynamics if self.forward is None else self.forward
 
 
 @njit(cache=True)
@@ -43,6 +54,25 @@ def akb_mass_bias(p, q, qd, M, h):
     for i in range(3):  # friction B q̇ + T_c sign(q̇)
         v = qd[i]
         h[i] += p[31 + i] * v + p[34 + i] * (1.0 if v > 0 else (-1.0 if v < 0 else 0.0))
+
+
+@njit(cache=True, inline="always")
+def _akb_friction(p, i, v):
+    """B_i v + T_c,i sign(v), joint ``i`` of the AKB parameter vector."""
+    return p[31 + i] * v + p[34 + i] * (1.0 if v > 0 else (-1.0 if v < 0 else 0.0))
+
+
+@njit(cache=False, fastmath={"reassoc", "contract", "nsz"})  # takes a function: see _loop
+def akb_forward_dynamics(mass_bias, p, q, qd, tau, M, h, L, qdd):
+    """AKB PUMA 560: q̈ = M⁻¹ (τ - h) with M and h kept in registers.
+
+    The signature of :func:`forward_dynamics`; ``mass_bias`` and the scratch
+    ``M, h, L`` are not used.
+    """
+    f0 = tau[0] - _akb_friction(p, 0, qd[0])
+    f1 = tau[1] - _akb_friction(p, 1, qd[1])
+    f2 = tau[2] - _akb_friction(p, 2, qd[2])
+    qdd[0], qdd[1], qdd[2] = forward_kernel(q, qd, f0, f1, f2, p, p, 26)
 
 
 # --- URDF trees: params = [n, g(3), parent(n), R0(9n), p0(3n), axis(3n), mass(n), com(3n),

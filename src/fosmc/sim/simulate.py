@@ -103,7 +103,7 @@ def simulate(
     T = np.empty(N)
     Q, QD, QR, TAU, S = (np.empty((N, n)) for _ in range(5))
     A = np.empty((N, adapt.size))
-    status, k = _loop.run_loop(
+    status, k = _loop.loop_for(plant.forward_dynamics())(
         plant.mass_bias, plant.params, nom.mass_bias, nom.params,
         scenario.reference, scenario.reference_params, scenario.external,
         scenario.external_params, ck.law, ck.gains, ops, adapt,
