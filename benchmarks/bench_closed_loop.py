@@ -118,6 +118,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="shorter Python-loop horizon")
     args = ap.parse_args()
     py_h = 0.05 if args.quick else 0.5
+    python_loop(0.002)  # compiles fosmc's stream_step (if not cached) outside the timing
     t_py = python_loop(py_h) * 20.0 / py_h  # scaled to 20 s
     rows = [
         ("fosmc compiled, AKB PUMA", warm(robots.Puma560()), cold("Puma560()")),

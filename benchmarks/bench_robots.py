@@ -33,12 +33,12 @@ def _loop_mass_bias(mass_bias, params, Q, QD):
 
 
 @njit(cache=False)  # takes compiled functions: see fosmc.sim._loop
-def _loop_fd(mass_bias, params, Q, QD, TAU):
+def _loop_fd(fwd, mass_bias, params, Q, QD, TAU):
     n = Q.shape[1]
     M, h, L, qdd = np.empty((n, n)), np.empty(n), np.empty((n, n)), np.empty(n)
     acc = 0.0
     for i in range(Q.shape[0]):
-        kernels.forward_dynamics(mass_bias, params, Q[i], QD[i], TAU[i], M, h, L, qdd)
+        fwd(mass_bias, params, Q[i], QD[i], TAU[i], M, h, L, qdd)
         acc += qdd[0]
     return acc
 
@@ -113,8 +113,13 @@ def main() -> None:
         n = robot.n_dof
         Q, QD, TAU = rng.uniform(-np.pi, np.pi, (3, n_fast, n))
         t_mh = per_call(lambda: _loop_mass_bias(k.mass_bias, k.params, Q, QD), n_fast)
-        t_fd = per_call(lambda: _loop_fd(k.mass_bias, k.params, Q, QD, TAU), n_fast)
+        fwd = k.forward_dynamics()  # the AKB model's is fused (M and h in registers)
+        t_fd = per_call(lambda: _loop_fd(fwd, k.mass_bias, k.params, Q, QD, TAU), n_fast)
         rows.append((name, "fosmc compiled", t_mh, t_fd))
+        if fwd is not kernels.forward_dynamics:
+            gen = kernels.forward_dynamics
+            t_gen = per_call(lambda: _loop_fd(gen, k.mass_bias, k.params, Q, QD, TAU), n_fast)
+            rows.append((name, "fosmc compiled, generic (M, h arrays + solve)", t_mh, t_gen))
 
     from fosmc.robots import URDFRobot, example_urdf
 

@@ -71,8 +71,8 @@ def fosmc_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
 def fosmc_law_soe(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
     """:func:`fosmc_law` when the three operators are SOE of non-zero order.
 
-    The operators are advanced with no dispatch on their method, inlined:
-    measured 1.8x faster on them than :func:`fosmc_law` (benchmarks/bench_closed_loop.py).
+    The operators are advanced with no dispatch on their method, inlined; see
+    :func:`fosmc.fractional._kernels.soe_step_inline` for the measured gain.
     """
     _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, True)
 

@@ -60,11 +60,12 @@ def _soe_tick(coef, st, so, x):
     """One sample of the SOE channel whose state starts at ``st[so]``: output, then history.
 
     The first sample (t = 0, count ``st[so] == 0``, the rest of the state zero) is
-    handled by selects, not by a branch: with no branch around it, the one loop
-    stays vectorised wherever it is inlined (measured 1.7x on the three operators
-    of AFoFxNTSM inside its law). That loop reads each U_k once, adds w_k U_k to
-    the output and updates U_k. Indices are unsigned: numba then drops its
-    negative-index wraparound test, which otherwise blocks vectorisation (4x).
+    handled by selects, not by a branch around the loop, which (measured during
+    development) made the inlined loop about as slow as a separate dot product
+    and update; the one loop reads each U_k once, adds w_k U_k to the output and
+    updates U_k (2.4x faster than the two loops it replaced, in the law).
+    Indices are unsigned: numba then drops its negative-index wraparound test,
+    which otherwise blocks vectorisation (4x).
 
     At the first sample the output is the RL term x(0) t^-a / Gamma(1-a) taken at
     t = h (``start_gain`` x; zero for Caputo and for integrals): the RL derivative
@@ -152,10 +153,10 @@ def soe_step_inline(coef, state, x, out):
 
     Inlined at numba-IR level into a compiled caller that knows its operators
     are SOE (see ``is_plain_soe``): a control law that calls it every tick. In
-    the AFoFxNTSM law the three operators cost 1.8x less this way than through
-    :func:`stream_step`, whose test of the method, even outside the loop, keeps
-    LLVM from optimising the inlined loops as well (measured; the reason was
-    not pinned down).
+    a stand-alone loop over the AFoFxNTSM law (during development) a tick took
+    about 360 ns this way and 650 ns through :func:`stream_step`, whose test of
+    the method, even outside the loop, keeps LLVM from optimising the inlined
+    loops as well (the reason was not pinned down).
     """
     stride = uint64(coef[1]) + THREE
     for c in range(x.shape[0]):

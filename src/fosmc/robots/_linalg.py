@@ -93,7 +93,8 @@ def spd_solve(A, b, L, out):
 
     n = 3 by the adjugate (:func:`solve3_entries`), which inside the RK4 stage of the
     simulator is faster than LDLᵀ, whose pivots form a chain of dependent
-    divisions (measured 60 ns a stage on the PUMA; benchmarks/bench_robots.py);
+    divisions (measured during development in a stand-alone RK4 loop of the
+    AKB PUMA: 60 ns less a stage);
     any other n by :func:`cholesky_solve`. ``b`` may be ``out``.
     """
     if b.shape[0] == 3 and _well_conditioned3(A):

@@ -114,8 +114,10 @@ def forward_kernel(q, qd, f0, f1, f2, c, g, o):
     """q̈ = M⁻¹ (f - C q̇ - G) as a 3-tuple, every intermediate a scalar.
 
     The same terms as :func:`mass_bias_kernel`, but M and h never go through
-    memory: inside the simulator's RK4 stage this is 1.6x faster than writing M
-    and h to arrays and solving (measured; benchmarks/bench_robots.py).
+    memory. Inlined into an RK4 loop it was 1.6x faster than writing M and h to
+    arrays and solving (stand-alone loop, during development); in the simulator,
+    where :func:`fosmc.sim._loop.loop_for` inlines it, Case 2 with AFoFxNTSM went
+    from 0.29 to 0.22 s (benchmarks/bench_closed_loop.py gives today's figure).
     """
     s2, c2 = np.sin(q[1]), np.cos(q[1])
     s3, c3 = np.sin(q[2]), np.cos(q[2])

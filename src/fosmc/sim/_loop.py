@@ -7,26 +7,38 @@ import functools
 import numpy as np
 from numba import njit
 
+from ..fractional._kernels import FASTMATH
+
 OK, NONFINITE, Q_BOUND, TAU_BOUND = 0, 1, 2, 3
 
 # Functions that take compiled functions as arguments are not cached: numba's cache
 # index, keyed by dispatcher types, breaks when a later process adds an entry
 # ("ReferenceError: underlying object has vanished"; numba issues #2956 and #9348).
-# The loop compiles in a few seconds per process; everything it calls is cached.
+# The loop compiles per process (see loop_for); everything it calls is cached.
 
 
 @functools.cache
-def loop_for(fwd):
-    """The compiled loop for the plant's forward dynamics ``fwd``.
+def loop_for(fwd, law, nominal):
+    """The compiled loop for a plant's forward dynamics, a control law and a nominal model.
 
-    ``fwd`` (``DynamicsKernel.forward_dynamics()``) is inlined at numba-IR level
-    into the RK4 stage; the other compiled functions are arguments. Inlined, the
-    AKB forward dynamics keeps M and h in registers: the Case 2 run of
-    AFoFxNTSM takes 0.22 s instead of 0.29 s (benchmarks/bench_closed_loop.py).
-    Called through an argument it is not inlined, and its seven arrays are
-    passed as structs at each of the four stages.
+    ``fwd`` (``DynamicsKernel.forward_dynamics()``), ``law`` (``ControllerKernel.law``)
+    and ``nominal`` (the nominal model's ``mass_bias``) are inlined at numba-IR
+    level into the loop, which is compiled with the laws' fast-math flags
+    (``fosmc.fractional._kernels.FASTMATH``: reassociation and contraction, no
+    assumption of finite values, so the divergence checks stay exact); the plant's
+    ``mass_bias``, the reference and the disturbance are arguments.
+
+    Why: a compiled function called through an argument is not inlined, and its
+    arrays are passed as structs at every call. Measured on Case 2 with
+    AFoFxNTSM (20 s at dt = control_dt = 1e-4), the loop took 0.29 s with
+    everything an argument, 0.23 s with the forward dynamics inlined (the AKB
+    model then keeps M and h in registers) and 0.21 s with the law inlined as
+    well (benchmarks/bench_closed_loop.py gives today's figure). The price is
+    compile time: about 9 s per process and combination, instead of 3 s.
     """
     fwd_inline = njit(inline="always")(fwd.py_func)
+    law_inline = njit(inline="always")(law.py_func)
+    nominal_inline = njit(inline="always")(nominal.py_func)
 
     @njit(inline="always")
     def _accel(plant, pp, ext, ep, t, q, qd, tau, M, h, L, tx, qdd):
@@ -36,9 +48,9 @@ def loop_for(fwd):
             tx[i] += tau[i]
         fwd_inline(plant, pp, q, qd, tx, M, h, L, qdd)
 
-    @njit(cache=False)
+    @njit(cache=False, fastmath=FASTMATH)
     def run_loop(
-        plant, pp, nominal, npar, ref, rp, ext, ep, law, gains, ops, adapt,
+        plant, pp, npar, ref, rp, ext, ep, gains, ops, adapt,
         q0, qd0, dt, ratio, n_steps, tau_max, q_bound, tau_bound, noise, seed,
         T, Q, QD, QR, TAU, S, A,
     ):  # fmt: skip
@@ -67,8 +79,8 @@ def loop_for(fwd):
                     nv = noise[1] * np.random.standard_normal() if noise[1] > 0 else 0.0  # noqa: NPY002
                     qm[i] = q[i] + nq
                     qdm[i] = qd[i] + nv
-                nominal(npar, qm, qdm, Mn, hn)
-                law(gains, ops, qm, qdm, qr, qdr, qddr, Mn, hn, adapt, tau, s, scratch)
+                nominal_inline(npar, qm, qdm, Mn, hn)
+                law_inline(gains, ops, qm, qdm, qr, qdr, qddr, Mn, hn, adapt, tau, s, scratch)
                 for i in range(n):
                     if tau[i] > tau_max[i]:
                         tau[i] = tau_max[i]

@@ -103,10 +103,11 @@ def simulate(
     T = np.empty(N)
     Q, QD, QR, TAU, S = (np.empty((N, n)) for _ in range(5))
     A = np.empty((N, adapt.size))
-    status, k = _loop.loop_for(plant.forward_dynamics())(
-        plant.mass_bias, plant.params, nom.mass_bias, nom.params,
+    loop = _loop.loop_for(plant.forward_dynamics(), ck.law, nom.mass_bias)
+    status, k = loop(
+        plant.mass_bias, plant.params, nom.params,
         scenario.reference, scenario.reference_params, scenario.external,
-        scenario.external_params, ck.law, ck.gains, ops, adapt,
+        scenario.external_params, ck.gains, ops, adapt,
         scenario.q0, scenario.qd0, dt, ratio, n_steps, tmax, float(q_bound),
         float(tau_bound), noise_arr, int(seed), T, Q, QD, QR, TAU, S, A,
     )  # fmt: skip
