@@ -53,3 +53,26 @@ def test_dh_kernel_with_joint_offsets():
     np.testing.assert_allclose(M, robot.mass_matrix(q), atol=1e-12)
     np.testing.assert_allclose(h, robot.inverse_dynamics(q, qd, np.zeros(6)), atol=1e-11)
     np.testing.assert_allclose(qdd, robot.forward_dynamics(q, qd, tau), atol=1e-9)
+
+
+@njit
+def _forward(fwd, mass_bias, params, q, qd, tau):
+    n = q.shape[0]
+    M, h, L, qdd = np.empty((n, n)), np.empty(n), np.empty((n, n)), np.empty(n)
+    fwd(mass_bias, params, q, qd, tau, M, h, L, qdd)
+    return qdd
+
+
+def test_fused_akb_forward_dynamics_equals_the_generic_one():
+    """The AKB forward dynamics with M and h in registers equals M⁻¹(τ - h), friction on."""
+    robot = robots.Puma560(viscous=[1.0, 2.0, 3.0], coulomb=[0.5, 0.2, 0.3])
+    k = robot.kernel()
+    assert k.forward_dynamics() is kernels.akb_forward_dynamics
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        q, qd = rng.uniform(-np.pi, np.pi, (2, 3))
+        tau = rng.uniform(-100, 100, 3)
+        fused = _forward(k.forward_dynamics(), k.mass_bias, k.params, q, qd, tau)
+        generic = _forward(kernels.forward_dynamics, k.mass_bias, k.params, q, qd, tau)
+        np.testing.assert_allclose(fused, generic, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(fused, robot.forward_dynamics(q, qd, tau), rtol=1e-9)

@@ -157,3 +157,20 @@ def test_to_pandas(case2):
     assert isinstance(df, pd.DataFrame) and len(df) == case2.time.size
     assert {"q1", "error3", "tau2", "s1", "gain1", "V"} <= set(df.columns)
     np.testing.assert_array_equal(df["error2"].to_numpy(), case2.error[:, 1])
+
+
+class _GenericPuma(robots.Puma560):
+    """The AKB PUMA without its fused forward dynamics: the loop uses M⁻¹(τ - h)."""
+
+    def kernel(self):
+        return super().kernel()._replace(forward=None)
+
+
+def test_fused_and_generic_forward_dynamics_give_the_same_loop():
+    """The loop with the AKB kernel inlined equals the loop with the generic solve."""
+    sc = scenarios.paper_case(2, 0.5)
+    c = control.AFoFxNTSM.paper()
+    a = fosmc.simulate(robots.Puma560(), c, sc, dt=1e-4, control_dt=1e-3)
+    b = fosmc.simulate(_GenericPuma(), c, sc, dt=1e-4, control_dt=1e-3)
+    np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(a.tau, b.tau, rtol=1e-9, atol=1e-8)
