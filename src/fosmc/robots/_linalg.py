@@ -45,16 +45,17 @@ def cholesky_solve(A, b, L, out):
 
 @njit(cache=True, inline="always")
 def solve3_entries(a, p, r, d, e, f, b0, b1, b2):
-    """Solve [[a, p, r], [p, d, e], [r, e, f]] x = b; returns (x0, x1, x2).
+    """Solve [[a, p, r], [p, d, e], [r, e, f]] x = b; returns (x0, x1, x2, ok).
 
     Symmetric positive definite, by the adjugate with one refinement step: one
     division and no chain of pivots. The adjugate alone is not backward stable
     (its error grows like cond^1.5 eps); one step of iterative refinement,
     x += adj(A) (b - A x) / det, brings it to the cond eps of LDLᵀ
-    (tests/robots/test_linalg.py). Raises ``ValueError`` if Sylvester's
-    criterion (a > 0, a d - p² > 0, det > 0) fails, or if det < 1e-6 a d f
-    (Hadamard's ratio, small only for an ill-conditioned matrix; an inertia
-    matrix is far from it): :func:`spd_solve` then falls back to LDLᵀ.
+    (tests/robots/test_linalg.py). ``ok`` is False, and x meaningless, if
+    Sylvester's criterion (a > 0, a d - p² > 0, det > 0) fails, or if
+    det < 1e-6 a d f (Hadamard's ratio, small only for an ill-conditioned
+    matrix; an inertia matrix is far from it): :func:`spd_solve` then falls
+    back to LDLᵀ.
     """
     c00 = d * f - e * e
     c01 = r * e - p * f
@@ -63,9 +64,8 @@ def solve3_entries(a, p, r, d, e, f, b0, b1, b2):
     c12 = p * r - a * e
     c22 = a * d - p * p
     det = a * c00 + p * c01 + r * c02
-    if not (a > 0.0 and c22 > 0.0 and det > 1e-6 * a * d * f):
-        raise ValueError("inertia matrix is not positive definite, or ill-conditioned")
-    inv = 1.0 / det
+    ok = a > 0.0 and c22 > 0.0 and det > 1e-6 * a * d * f
+    inv = 1.0 / det if ok else 0.0
     x0 = (c00 * b0 + c01 * b1 + c02 * b2) * inv
     x1 = (c01 * b0 + c11 * b1 + c12 * b2) * inv
     x2 = (c02 * b0 + c12 * b1 + c22 * b2) * inv
@@ -76,15 +76,8 @@ def solve3_entries(a, p, r, d, e, f, b0, b1, b2):
         x0 + (c00 * r0 + c01 * r1 + c02 * r2) * inv,
         x1 + (c01 * r0 + c11 * r1 + c12 * r2) * inv,
         x2 + (c02 * r0 + c12 * r1 + c22 * r2) * inv,
+        ok,
     )
-
-
-@njit(cache=True, inline="always")
-def _well_conditioned3(A):
-    """The test of :func:`solve3_entries`, on an array."""
-    a, p, r, d, e, f = A[0, 0], A[0, 1], A[0, 2], A[1, 1], A[1, 2], A[2, 2]
-    det = a * (d * f - e * e) + p * (r * e - p * f) + r * (p * e - r * d)
-    return a > 0.0 and a * d - p * p > 0.0 and det > 1e-6 * a * d * f
 
 
 @njit(cache=True, inline="always")
@@ -97,9 +90,11 @@ def spd_solve(A, b, L, out):
     AKB PUMA: 60 ns less a stage);
     any other n by :func:`cholesky_solve`. ``b`` may be ``out``.
     """
-    if b.shape[0] == 3 and _well_conditioned3(A):
-        out[0], out[1], out[2] = solve3_entries(
+    if b.shape[0] == 3:
+        x0, x1, x2, ok = solve3_entries(
             A[0, 0], A[0, 1], A[0, 2], A[1, 1], A[1, 2], A[2, 2], b[0], b[1], b[2]
         )
-    else:
-        cholesky_solve(A, b, L, out)
+        if ok:
+            out[0], out[1], out[2] = x0, x1, x2
+            return
+    cholesky_solve(A, b, L, out)

@@ -125,7 +125,12 @@ def forward_kernel(q, qd, f0, f1, f2, c, g, o):
     a11, a12, a13, a22, a23, a33 = mass_matrix_entries(s2, c2, s3, c3, s23, c23, c)
     v0, v1, v2 = _coriolis_torque_trig(s2, c2, s3, c3, s23, c23, qd, c)
     g1, g2 = gravity_entries(s2, c2, s23, c23, g, o)
-    return solve3_entries(a11, a12, a13, a22, a23, a33, f0 - v0, f1 - v1 - g1, f2 - v2 - g2)
+    x0, x1, x2, ok = solve3_entries(
+        a11, a12, a13, a22, a23, a33, f0 - v0, f1 - v1 - g1, f2 - v2 - g2
+    )
+    if not ok:
+        raise ValueError("inertia matrix is not positive definite, or ill-conditioned")
+    return x0, x1, x2
 
 
 class Puma560(Manipulator):
