@@ -9,6 +9,9 @@ simulator calls them with no Python in the loop:
   receives besides the control (eq. 5), into ``out``.
 
 The controller never sees ``external``: it is part of the true plant only.
+Your own functions may allocate arrays; the built-in ones do not, and are
+marked :func:`fosmc._inline.allocation_free`, which lets the loop skip numba's
+reference counting around them.
 """
 
 from __future__ import annotations
@@ -19,11 +22,13 @@ from collections.abc import Callable
 import numpy as np
 from numba import njit
 
+from ._inline import allocation_free
 from ._validation import check_positive
 
 __all__ = ["Scenario", "joint_sinusoid", "paper_case", "paper_external", "sinusoid_reference"]
 
 
+@allocation_free
 @njit(cache=True)
 def sinusoid_reference(t, p, q, qd, qdd):
     """q_d,i = A_i cos(w t + φ_i) + b_i; ``p`` = [w, A (n), φ (n), b (n)]."""
@@ -37,6 +42,7 @@ def sinusoid_reference(t, p, q, qd, qdd):
         qdd[i] = -a * w * w * c
 
 
+@allocation_free
 @njit(cache=True)
 def paper_external(t, q, qd, p, out):
     """τ_f + τ_d of Section 5, scaled by ``p`` = [uncertainty scale, disturbance scale].
@@ -50,6 +56,7 @@ def paper_external(t, q, qd, p, out):
     out[2] = kf * (-1.8 * qd[2] - 2.0 * np.sin(q[2])) + kd * 10.15 * np.sin(qd[2])
 
 
+@allocation_free
 @njit(cache=True)
 def no_external(t, q, qd, p, out):
     """No uncertainty and no disturbance."""

@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .._inline import allocation_free
 from ..fractional._kernels import FASTMATH, soe_step_inline, stream_step
 from ._common import model_torque
 
@@ -47,6 +48,7 @@ def _step(coef, state, x, out, soe):
         stream_step(coef, state, x, out)
 
 
+@allocation_free
 @njit(cache=True, fastmath=FASTMATH)
 def fosmc_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
     """One tick of the law. Updates the fractional states in ``ops`` and ``adapt`` in place.
@@ -67,6 +69,7 @@ def fosmc_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
     _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, False)
 
 
+@allocation_free
 @njit(cache=True, fastmath=FASTMATH)
 def fosmc_law_soe(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
     """:func:`fosmc_law` when the three operators are SOE of non-zero order.

@@ -24,12 +24,14 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
+from .._inline import allocation_free
 from ..fractional import StreamingOperator
 from ..fractional._kernels import stream_step
 from ._common import model_torque, sig, switch
 from .base import Controller, ControllerKernel, register
 
 
+@allocation_free
 @njit(cache=True)
 def afontsm_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
     """One tick; ``ops`` = (D^(α-1), D^α) coefficients and states for ε, then for sig^γ(ε)."""

@@ -34,10 +34,12 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
+from .._inline import allocation_free
 from ._common import sig, switch
 from .base import Controller, ControllerKernel, register
 
 
+@allocation_free
 @njit(cache=True)
 def atdentsm_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
     """One tick; ``ops[0]`` holds [τ(t-L) (n), q̇(t-L) (n), started], ``ops[1]`` M̄ (n).

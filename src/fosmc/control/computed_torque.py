@@ -8,10 +8,12 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
+from .._inline import allocation_free
 from ._common import model_torque, no_ops
 from .base import Controller, ControllerKernel, register
 
 
+@allocation_free
 @njit(cache=True)
 def computed_torque_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
     """τ = M̂ (q̈_d - K_d ė - K_p e) + ĥ (Spong, Hutchinson & Vidyasagar 2006, §8.3).

@@ -8,10 +8,12 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
+from .._inline import allocation_free
 from ._common import model_torque, no_ops, sig, switch
 from .base import Controller, ControllerKernel, register
 
 
+@allocation_free
 @njit(cache=True)
 def ntsm_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
     """s = e + (1/β) sig^ρ(ė), 1 < ρ = p/q < 2;  τ = M̂ (q̈_d - (β/ρ) sig^(2-ρ)(ė) - η sign(s)) + ĥ.

@@ -8,10 +8,12 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
+from .._inline import allocation_free
 from ._common import model_torque, no_ops, switch
 from .base import Controller, ControllerKernel, register
 
 
+@allocation_free
 @njit(cache=True)
 def smc_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
     """s = ė + λ e;  τ = M̂ (q̈_d - λ ė - k sat(s/φ)) + ĥ (Slotine & Li 1991, §7.1–7.2)."""

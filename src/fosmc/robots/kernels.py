@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from .._inline import allocation_free
 from . import _tree
 from ._linalg import spd_solve
 from .puma560 import forward_kernel, mass_bias_kernel
@@ -47,6 +48,7 @@ def _friction(v, c, qd, h):
 
 
 # --- PUMA 560, AKB closed form: params = [I1..I23, Im1..Im3, g1..g5, B(3), Tc(3)]
+@allocation_free
 @njit(cache=True, fastmath={"reassoc", "contract", "nsz"})
 def akb_mass_bias(p, q, qd, M, h):
     """AKB PUMA 560: M and h from the closed form and the generated Coriolis terms."""
@@ -62,6 +64,7 @@ def _akb_friction(p, i, v):
     return p[31 + i] * v + p[34 + i] * (1.0 if v > 0 else (-1.0 if v < 0 else 0.0))
 
 
+@allocation_free
 @njit(cache=False, fastmath={"reassoc", "contract", "nsz"})  # takes a function: see _loop
 def akb_forward_dynamics(mass_bias, p, q, qd, tau, M, h, L, qdd):
     """AKB PUMA 560: q̈ = M⁻¹ (τ - h) with M and h kept in registers.
@@ -77,7 +80,7 @@ def akb_forward_dynamics(mass_bias, p, q, qd, tau, M, h, L, qdd):
 
 # --- URDF trees: params = [n, g(3), parent(n), R0(9n), p0(3n), axis(3n), mass(n), com(3n),
 #                           inertia(9n), armature(n), B(n), Tc(n)]
-@njit(cache=True)
+@njit(cache=True, _nrt=True)  # allocates its scratch; _nrt set so the loop cannot unset it
 def tree_mass_bias(p, q, qd, M, h):
     """URDF tree: M by CRBA and h by RNEA, the rotations computed once."""
     n = q.shape[0]
@@ -130,6 +133,7 @@ def flatten_tree(arrays, gravity, viscous, coulomb) -> np.ndarray:
 
 
 # --- planar two-link: params = [t1, t2, t3, k1, k2, g, B(2), Tc(2)]
+@allocation_free
 @njit(cache=True)
 def two_link_mass_bias(p, q, qd, M, h):
     """Closed-form planar 2R arm (Spong et al. 2006, §7.4.1)."""
@@ -144,6 +148,7 @@ def two_link_mass_bias(p, q, qd, M, h):
     _friction(p[6:8], p[8:10], qd, h)
 
 
+@allocation_free
 @njit(cache=False)  # takes a compiled function: not cacheable, see fosmc.sim._loop
 def forward_dynamics(mass_bias, params, q, qd, tau, M, h, L, qdd):
     """q̈ = M⁻¹ (τ - h), with caller-owned scratch M, h, L (no allocation)."""

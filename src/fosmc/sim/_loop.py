@@ -7,6 +7,7 @@ import functools
 import numpy as np
 from numba import njit
 
+from .._inline import inlined
 from ..fractional._kernels import FASTMATH
 
 OK, NONFINITE, Q_BOUND, TAU_BOUND = 0, 1, 2, 3
@@ -16,6 +17,22 @@ OK, NONFINITE, Q_BOUND, TAU_BOUND = 0, 1, 2, 3
 # ("ReferenceError: underlying object has vanished"; numba issues #2956 and #9348).
 # The loop compiles per process (see loop_for); everything it calls is cached.
 
+# Rows of the loop's workspace W (see workspace()): vectors of length n.
+(_Q, _QD, _TAU, _S, _QR, _QDR, _QDDR, _H, _TX, _HN, _QM, _QDM, _QT, _QDT) = range(14)
+_SCRATCH = 14  # 5 rows: the law's scratch
+_KQ = 19  # 4 rows: RK4 stage slopes of q
+_KV = 23  # 4 rows: RK4 stage slopes of q̇
+_ROWS = 27
+
+
+def workspace(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The loop's scratch: ``W`` (27, n) of vectors and ``WM`` (3, n, n): M, L, M̂.
+
+    The caller allocates it, so that the loop allocates nothing and can be
+    compiled without numba's reference counting (see :func:`loop_for`).
+    """
+    return np.zeros((_ROWS, n)), np.zeros((3, n, n))
+
 
 @functools.cache
 def loop_for(fwd, law, nominal):
@@ -23,22 +40,37 @@ def loop_for(fwd, law, nominal):
 
     ``fwd`` (``DynamicsKernel.forward_dynamics()``), ``law`` (``ControllerKernel.law``)
     and ``nominal`` (the nominal model's ``mass_bias``) are inlined at numba-IR
-    level into the loop, which is compiled with the laws' fast-math flags
+    level into the loop if they are marked allocation-free (:mod:`fosmc._inline`:
+    all of fosmc's laws and closed-form models are); otherwise they are called.
+    The loop is compiled with the laws' fast-math flags
     (``fosmc.fractional._kernels.FASTMATH``: reassociation and contraction, no
     assumption of finite values, so the divergence checks stay exact); the plant's
-    ``mass_bias``, the reference and the disturbance are arguments.
+    ``mass_bias``, the reference and the disturbance are arguments (pass them
+    through :func:`fosmc._inline.own_nrt`).
 
     Why: a compiled function called through an argument is not inlined, and its
     arrays are passed as structs at every call. Measured on Case 2 with
     AFoFxNTSM (20 s at dt = control_dt = 1e-4), the loop took 0.29 s with
     everything an argument, 0.23 s with the forward dynamics inlined (the AKB
     model then keeps M and h in registers) and 0.21 s with the law inlined as
-    well (benchmarks/bench_closed_loop.py gives today's figure). The price is
+    well, and 0.18 s compiled without reference counting (below). The price is
     compile time: about 9 s per process and combination, instead of 3 s.
+    (benchmarks/bench_closed_loop.py gives today's figure.)
+
+    The loop is compiled with ``_nrt=False``: it allocates nothing (the caller
+    passes :func:`workspace`), so it needs none of numba's reference counting.
+    With it, every array view (``KV[st]``, ``scratch[0]``, ``ops[0]``) and every
+    call through a function argument (the reference, the disturbance) costs an
+    atomic increment and decrement of the array's meminfo. A profile (perf) of
+    the loop above put a quarter of its time in ``NRT_incref``/``NRT_decref``;
+    numba's pruning pass cannot remove refcount pairs split across branches and
+    loops (numba issue #2350, where a maintainer shows the same ``_nrt=False``
+    remedy). Without it the loop went from 0.21-0.23 to 0.18 s. Everything the
+    loop calls that is not inlined (the reference, the disturbance, the URDF
+    tree's ``mass_bias``, a user's law) is compiled with reference counting as usual; none of them
+    returns an array, so no ownership crosses the boundary.
     """
-    fwd_inline = njit(inline="always")(fwd.py_func)
-    law_inline = njit(inline="always")(law.py_func)
-    nominal_inline = njit(inline="always")(nominal.py_func)
+    fwd_inline, law_inline, nominal_inline = inlined(fwd), inlined(law), inlined(nominal)
 
     @njit(inline="always")
     def _accel(plant, pp, ext, ep, t, q, qd, tau, M, h, L, tx, qdd):
@@ -48,25 +80,26 @@ def loop_for(fwd, law, nominal):
             tx[i] += tau[i]
         fwd_inline(plant, pp, q, qd, tx, M, h, L, qdd)
 
-    @njit(cache=False, fastmath=FASTMATH)
+    @njit(cache=False, fastmath=FASTMATH, _nrt=False)
     def run_loop(
         plant, pp, npar, ref, rp, ext, ep, gains, ops, adapt,
         q0, qd0, dt, ratio, n_steps, tau_max, q_bound, tau_bound, noise, seed,
-        T, Q, QD, QR, TAU, S, A,
+        T, Q, QD, QR, TAU, S, A, W, WM,
     ):  # fmt: skip
-        """Simulate ``n_steps`` steps; fill the output arrays; return (status, step index)."""
+        """Simulate ``n_steps`` steps; fill the output arrays; return (status, step index).
+
+        ``W, WM`` is :func:`workspace`; the loop allocates nothing.
+        """
         n = q0.shape[0]
         np.random.seed(seed)  # noqa: NPY002 - numba: the legacy API is its compiled RNG
-        q, qd = q0.copy(), qd0.copy()
-        tau, s = np.zeros(n), np.zeros(n)
-        qr, qdr, qddr = np.empty(n), np.empty(n), np.empty(n)
-        M, h, L, tx = np.empty((n, n)), np.empty(n), np.empty((n, n)), np.empty(n)
-        Mn, hn = np.empty((n, n)), np.empty(n)
-        qm, qdm = np.empty(n), np.empty(n)
-        scratch = np.empty((5, n))
-        KQ, KV = np.empty((4, n)), np.empty((4, n))  # RK4 stage slopes of q and q̇
-        c = np.array([0.0, 0.5, 0.5, 1.0])  # RK4 nodes
-        qt, qdt = np.empty(n), np.empty(n)
+        q, qd, tau, s = W[_Q], W[_QD], W[_TAU], W[_S]
+        qr, qdr, qddr = W[_QR], W[_QDR], W[_QDDR]
+        h, tx, hn, qm, qdm, qt, qdt = W[_H], W[_TX], W[_HN], W[_QM], W[_QDM], W[_QT], W[_QDT]
+        scratch = W[_SCRATCH : _SCRATCH + 5]
+        KQ, KV = W[_KQ : _KQ + 4], W[_KV : _KV + 4]  # RK4 stage slopes of q and q̇
+        M, L, Mn = WM[0], WM[1], WM[2]
+        for i in range(n):
+            q[i], qd[i], tau[i], s[i] = q0[i], qd0[i], 0.0, 0.0
         wait = 0  # steps until the next control tick (a counter: no integer division a step)
         for k in range(n_steps + 1):
             t = k * dt
@@ -106,13 +139,15 @@ def loop_for(fwd, law, nominal):
                 qt[i] = q[i]
                 qdt[i] = qd[i]
             for st in range(4):
-                _accel(plant, pp, ext, ep, t + c[st] * dt, qt, qdt, tau, M, h, L, tx, KV[st])
+                c = 0.0 if st == 0 else (1.0 if st == 3 else 0.5)  # RK4 nodes 0, ½, ½, 1
+                _accel(plant, pp, ext, ep, t + c * dt, qt, qdt, tau, M, h, L, tx, KV[st])
                 for i in range(n):
                     KQ[st, i] = qdt[i]
                 if st < 3:
+                    cn = 1.0 if st == 2 else 0.5
                     for i in range(n):
-                        qt[i] = q[i] + c[st + 1] * dt * KQ[st, i]
-                        qdt[i] = qd[i] + c[st + 1] * dt * KV[st, i]
+                        qt[i] = q[i] + cn * dt * KQ[st, i]
+                        qdt[i] = qd[i] + cn * dt * KV[st, i]
             for i in range(n):
                 q[i] += dt / 6.0 * (KQ[0, i] + 2.0 * KQ[1, i] + 2.0 * KQ[2, i] + KQ[3, i])
                 qd[i] += dt / 6.0 * (KV[0, i] + 2.0 * KV[1, i] + 2.0 * KV[2, i] + KV[3, i])
