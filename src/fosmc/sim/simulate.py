@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 
-from .._inline import own_nrt
 from .._validation import check_positive
 from ..control.base import Controller
 from ..robots.base import Manipulator
@@ -104,13 +103,15 @@ def simulate(
     T = np.empty(N)
     Q, QD, QR, TAU, S = (np.empty((N, n)) for _ in range(5))
     A = np.empty((N, adapt.size))
-    loop = _loop.loop_for(plant.forward_dynamics(), ck.law, nom.mass_bias)
+    loop = _loop.loop_for(
+        plant.forward_dynamics(), ck.law, nom.mass_bias,
+        plant.mass_bias, scenario.reference, scenario.external,
+    )  # fmt: skip
     status, k = loop(
-        own_nrt(plant.mass_bias), plant.params, nom.params,
-        own_nrt(scenario.reference), scenario.reference_params, own_nrt(scenario.external),
-        scenario.external_params, ck.gains, ops, adapt,
-        scenario.q0, scenario.qd0, dt, ratio, n_steps, tmax, float(q_bound),
-        float(tau_bound), noise_arr, int(seed), T, Q, QD, QR, TAU, S, A, *_loop.workspace(n),
+        plant.params, nom.params, scenario.reference_params, scenario.external_params,
+        ck.gains, ops, adapt, scenario.q0, scenario.qd0, dt, ratio, n_steps, tmax,
+        float(q_bound), float(tau_bound), noise_arr, int(seed), T, Q, QD, QR, TAU, S, A,
+        *_loop.workspace(n),
     )  # fmt: skip
     if status != _loop.OK:
         raise SimulationDiverged(_REASONS[status], k * dt, Q[k], QD[k], TAU[k])
