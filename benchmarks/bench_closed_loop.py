@@ -3,19 +3,22 @@
 Run:  python benchmarks/bench_closed_loop.py [--quick]
 
 Case 2 with AFoFxNTSM, dt = control_dt = 1e-4. The compiled loop runs 20 s
-(2e5 RK4 steps); its cold time, in a fresh process, includes compilation (or
-loading numba's cache). The Python loop is the same controller as a user
-would write it today: NumPy for the law, Pinocchio (C++) for M, h and the
-plant's forward dynamics, fosmc's streaming operators called from Python for
-the fractional terms. It runs a shorter horizon, and its time is scaled per
-step. Both use the Corke 3-DOF PUMA, so that Pinocchio can model the plant.
+(2e5 RK4 steps); its cold time, in a fresh process, includes compiling the
+loop (an empty loop cache) or loading it (the loop cache of the first run).
+The Python loop is the same controller as a user would write it today: NumPy
+for the law, Pinocchio (C++) for M, h and the plant's forward dynamics,
+fosmc's streaming operators called from Python for the fractional terms. It
+runs a shorter horizon, and its time is scaled per step. Both use the Corke
+3-DOF PUMA, so that Pinocchio can model the plant.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -105,12 +108,22 @@ def warm(robot, repeat: int = 3) -> float:
     return best
 
 
-def cold(robot_expr: str) -> float:
-    out = subprocess.run(
-        [sys.executable, "-c", COLD.format(robot=robot_expr)],
-        capture_output=True, text=True, check=True,
-    )  # fmt: skip
-    return float(out.stdout.strip().splitlines()[-1])
+def cold(robot_expr: str) -> tuple[float, float]:
+    """Seconds of a fresh process: with an empty loop cache, then with the cache it left.
+
+    Numba's cache of the other kernels is whatever this checkout has (warm, after
+    :func:`warm`), so the first figure is the loop's own compile time.
+    """
+    times = []
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "FOSMC_CACHE_DIR": cache}
+        for _ in range(2):
+            out = subprocess.run(
+                [sys.executable, "-c", COLD.format(robot=robot_expr)],
+                capture_output=True, text=True, check=True, env=env,
+            )  # fmt: skip
+            times.append(float(out.stdout.strip().splitlines()[-1]))
+    return times[0], times[1]
 
 
 def main() -> None:
@@ -121,17 +134,20 @@ def main() -> None:
     python_loop(0.002)  # compiles fosmc's stream_step (if not cached) outside the timing
     t_py = python_loop(py_h) * 20.0 / py_h  # scaled to 20 s
     rows = [
-        ("fosmc compiled, AKB PUMA", warm(robots.Puma560()), cold("Puma560()")),
+        ("fosmc compiled, AKB PUMA", warm(robots.Puma560()), *cold("Puma560()")),
         ("fosmc compiled, Corke PUMA 3-DOF", warm(robots.puma560_corke(3)),
-         cold("puma560_corke(3)")),
+         *cold("puma560_corke(3)")),
     ]  # fmt: skip
     print("\n### Case 2, AFoFxNTSM, 20 s at dt = control_dt = 1e-4 (2e5 RK4 steps)\n")
-    print("| implementation | warm (s) | cold, fresh process (s) | speed-up vs Python loop |")
-    print("|---|---|---|---|")
-    for name, tw, tc in rows:
-        print(f"| {name} | {tw:.3f} | {tc:.2f} | {t_py / tw:.0f}x |")
+    print("Cold: a fresh process (imports, loading or compiling, the run), first with an")
+    print("empty loop cache (FOSMC_CACHE_DIR), then with the cache that run left.\n")
+    print("| implementation | warm (s) | cold, compiling the loop (s) | cold, loop cached (s) "
+          "| speed-up vs Python loop |")  # fmt: skip
+    print("|---|---|---|---|---|")
+    for name, tw, tc, tl in rows:
+        print(f"| {name} | {tw:.3f} | {tc:.2f} | {tl:.2f} | {t_py / tw:.0f}x |")
     print(f"| Python/NumPy + Pinocchio, Corke PUMA 3-DOF (from {py_h:g} s, scaled) "
-          f"| {t_py:.1f} | - | 1x |")  # fmt: skip
+          f"| {t_py:.1f} | - | - | 1x |")  # fmt: skip
     ur5 = robots.URDFRobot.from_urdf(robots.example_urdf("ur5"))
     sc = scenarios.joint_sinusoid(6, horizon=10.0)
     print("\n### UR5 from URDF (6-DOF), AFoFxNTSM, 10 s of a joint sinusoid at dt = 1e-4\n")
