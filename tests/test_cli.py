@@ -60,3 +60,21 @@ def test_bounds_command(capsys):
     assert f"Ts1 (31) = T1 + T2        : {ts1:.6g} s" in out
     assert main(["bounds", "--controller", "SMC"]) == 2
     assert main(["bounds", "--xi-ratio", "1.5"]) == 2
+
+
+def test_cache_command_lists_and_clears(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("FOSMC_CACHE_DIR", str(tmp_path))
+    loops = tmp_path / "loops-0123"
+    (loops / "__pycache__").mkdir(parents=True)
+    (loops / "fosmc_loop_0123_ab.py").write_text("x" * 1000)
+    (loops / "__pycache__" / "fosmc_loop_0123_ab.nbc").write_bytes(b"y" * 2_000_000)
+    (tmp_path / "unrelated.txt").write_text("keep me")
+    assert main(["cache"]) == 0
+    assert f"loop cache: {tmp_path} (1 loops, 2.0 MB)" in capsys.readouterr().out
+    assert loops.exists()
+    assert main(["cache", "--clear"]) == 0
+    assert "cleared" in capsys.readouterr().out
+    assert not loops.exists() and (tmp_path / "unrelated.txt").exists()
+    monkeypatch.setenv("FOSMC_CACHE_DIR", "off")
+    assert main(["cache"]) == 0
+    assert "off" in capsys.readouterr().out

@@ -27,6 +27,9 @@ Subcommands so far:
 ``fosmc bounds [--controller NAME] [--xi-ratio R]``
     The fixed-time settling bounds of eqs. (18), (30), (31), (45), (46).
 
+``fosmc cache [--clear]``
+    Where the compiled closed loops are cached, and how much; ``--clear`` removes them.
+
 Errors are reported on one line, with a non-zero exit status and no traceback.
 """
 
@@ -247,6 +250,25 @@ def _cmd_bounds(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_cache(args: argparse.Namespace) -> int:
+    import shutil
+
+    from .sim import _loop
+
+    folder = _loop.cache_dir()
+    if folder is None:
+        print("the loop cache is off (FOSMC_CACHE_DIR)")
+        return 0
+    loops = sorted(folder.glob("loops-*/fosmc_loop_*.py"))
+    size = sum(f.stat().st_size for f in folder.rglob("*") if f.is_file()) if folder.exists() else 0
+    print(f"loop cache: {folder} ({len(loops)} loops, {size / 1e6:.1f} MB)")
+    if args.clear and folder.exists():
+        for sub in folder.glob("loops-*"):
+            shutil.rmtree(sub)
+        print("cleared")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="fosmc",
@@ -308,6 +330,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--controller", default="AFoFxNTSM", help="FoFxNTSM or AFoFxNTSM")
     b.add_argument("--xi-ratio", type=float, default=0.0, help="Ξ/V3 of eq. (45), in [0, 1)")
     b.set_defaults(func=_cmd_bounds)
+    k = sub.add_parser("cache", help="the cache of compiled closed loops")
+    k.add_argument("--clear", action="store_true", help="remove the cached loops")
+    k.set_defaults(func=_cmd_cache)
     return p
 
 
