@@ -70,13 +70,89 @@ def check_choice(name: str, value: object, choices: Iterable[str]) -> str:
     return str(value)
 
 
+def check_real_array(name: str, x: object) -> np.ndarray:
+    """Return ``x`` as a float64 array, or raise if it does not hold real numbers.
+
+    Integers and floats are accepted. Complex values (whose imaginary part a
+    cast to float would drop), booleans, strings and Python objects raise a
+    ``TypeError`` that names the parameter and the dtype; a ragged nested list
+    raises a ``ValueError``. Values are not checked for finiteness here.
+    """
+    if isinstance(x, np.ndarray):
+        arr = x
+    else:
+        try:
+            arr = np.asarray(x)
+        except ValueError as exc:  # ragged nested sequences
+            raise ValueError(f"{name} must be a rectangular array of numbers: {exc}") from None
+    if arr.dtype.kind not in "iuf":
+        what = {"b": "booleans", "c": "complex numbers", "O": "Python objects",
+                "U": "strings", "S": "bytes"}.get(arr.dtype.kind, f"dtype {arr.dtype}")  # fmt: skip
+        raise TypeError(
+            f"{name} must hold real numbers (int or float), got {what} (dtype {arr.dtype})"
+        )
+    return np.asarray(arr, dtype=np.float64)
+
+
+def check_finite_array(name: str, x: object, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    """Return ``x`` as a float64 array of real, finite numbers, of ``shape`` if given.
+
+    The first non-finite entry is reported by its index and value.
+    """
+    arr = check_real_array(name, x)
+    if shape is not None and arr.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(arr))[0])
+        raise ValueError(f"{name} must be finite; entry {bad} is {arr[bad]}")
+    return arr
+
+
+def check_bound(name: str, value: object) -> float:
+    """Check a threshold ``value > 0``; ``inf`` (no threshold) is allowed, NaN is not."""
+    if isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be a real number > 0, got {value!r}")
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise TypeError(f"{name} must be a real number > 0 (inf for none), got {value!r}") from None
+    if not v > 0:  # also NaN
+        raise ValueError(f"{name} must lie in (0, inf] (inf for none), got {value!r}")
+    return v
+
+
+def check_int(name: str, value: object, lo: int | None = None, hi: int | None = None) -> int:
+    """Return ``value`` as an int, or raise if it is not an integer in ``[lo, hi]``.
+
+    Python and NumPy integers are accepted; a float (even ``3.0``) or a bool
+    raises a ``TypeError``, so that no value is silently truncated.
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
+        raise TypeError(f"{name} must be an integer, got {value!r} of type {type(value).__name__}")
+    v = int(value)
+    if (lo is not None and v < lo) or (hi is not None and v > hi):
+        left = "-inf" if lo is None else str(lo)
+        right = "inf" if hi is None else str(hi)
+        raise ValueError(f"{name} must lie in [{left}, {right}], got {v}")
+    return v
+
+
+def check_type(name: str, value: object, cls: type, what: str | None = None) -> None:
+    """Raise a ``TypeError`` naming ``name`` unless ``value`` is an instance of ``cls``."""
+    if not isinstance(value, cls):
+        what = what or f"a {cls.__module__}.{cls.__qualname__}"
+        raise TypeError(f"{name} must be {what}, got {value!r} of type {type(value).__name__}")
+
+
 def check_signal(name: str, x: object, *, min_len: int = 1) -> np.ndarray:
     """Return ``x`` as a float64 array of shape (N,) or (N, k).
 
-    Raises if the shape is wrong, the signal is too short, or a sample is
-    NaN or infinite (the index of the first bad sample is reported).
+    Raises a ``TypeError`` if ``x`` does not hold real numbers (complex,
+    boolean, string or object data, see :func:`check_real_array`), and a
+    ``ValueError`` if the shape is wrong, the signal is too short, or a sample
+    is NaN or infinite (the index of the first bad sample is reported).
     """
-    arr = np.asarray(x, dtype=np.float64)
+    arr = check_real_array(name, x)
     if arr.ndim not in (1, 2):
         raise ValueError(f"{name} must have shape (N,) or (N, k), got shape {arr.shape}")
     if arr.shape[0] < min_len:

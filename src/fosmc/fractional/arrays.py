@@ -4,6 +4,11 @@ All three are causal convolutions evaluated by zero-padded FFT in
 O(N log N). Conventions: samples ``x[n] = x(n dt)``, ``t_0 = 0``; the RL
 derivative of a signal with ``x(0) != 0`` is infinite at ``t = 0`` and each
 method documents the finite value it returns there.
+
+These functions take a float64 array; :func:`fosmc.fractional.derivative`
+validates its input fully (shape, finiteness). Called directly, each still
+refuses complex, boolean, string or object data with a ``TypeError``: a cast
+to float would silently drop the imaginary part.
 """
 
 from __future__ import annotations
@@ -11,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.special import rgamma
 
+from .._validation import check_real_array
 from ._convolution import causal_convolve
 from .weights import gl_weights
 
@@ -30,6 +36,7 @@ def gl(x: np.ndarray, dt: float, order: float, caputo: bool) -> np.ndarray:
     it to ``x - x(0)`` for ``order > 0``. At ``n = 0`` it returns
     ``h^{-order} x_0`` (RL) or 0 (Caputo).
     """
+    x = check_real_array("x", x)
     if caputo and order > 0:
         x = x - x[0]
     return dt ** (-order) * causal_convolve(gl_weights(order, x.shape[0]), x)
@@ -46,6 +53,7 @@ def l1(x: np.ndarray, dt: float, order: float, caputo: bool) -> np.ndarray:
     eq. 2.3). The RL kind adds :math:`x(0)\,t^{-\alpha}/\Gamma(1-\alpha)`,
     taken at ``t = dt`` for ``n = 0``.
     """
+    x = check_real_array("x", x)
     n = x.shape[0]
     j = np.arange(n, dtype=np.float64)
     b = (j + 1.0) ** (1.0 - order) - j ** (1.0 - order)
@@ -69,6 +77,7 @@ def trapezoid(x: np.ndarray, dt: float, order: float) -> np.ndarray:
     Freed, Nonlinear Dyn. 29, 2002, eq. 2.4). Second order for smooth x;
     ``y[0] = 0``.
     """
+    x = check_real_array("x", x)
     mu = -order
     n = x.shape[0]
     k = np.arange(n, dtype=np.float64)

@@ -28,8 +28,9 @@ def derivative(
 
     Parameters
     ----------
-    x : array_like, shape (N,) or (N, k)
+    x : array_like of real numbers, shape (N,) or (N, k)
         Samples ``x[n] = x(n dt)``, from ``t = 0``; each column is a channel.
+        Integers and floats, all finite.
     dt : float
         Sampling period, s.
     order : float
@@ -53,6 +54,17 @@ def derivative(
     Returns
     -------
     ndarray, same shape as ``x``
+
+    Raises
+    ------
+    TypeError
+        If ``x`` holds complex numbers (no method here is defined for them; a
+        cast would silently drop the imaginary part: apply the operator to
+        ``x.real`` and ``x.imag`` separately, it is linear), booleans, strings
+        or Python objects.
+    ValueError
+        If ``x`` has the wrong shape, is empty or holds a NaN or infinite
+        sample; or if ``dt``, ``order``, ``method`` or ``kind`` is invalid.
 
     Examples
     --------
