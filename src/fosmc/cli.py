@@ -24,6 +24,10 @@ Subcommands so far:
 ``fosmc tune CONFIG.toml [--out DIR] [--trials N] [--workers N] [--quiet]``
     Search gains with Optuna; resumable; writes the best gains as TOML.
 
+``fosmc tune --fair [--trials N] [--case 1 2] [--workers N] [--out DIR]``
+    The fair multi-objective search of every compared controller; writes the
+    Pareto fronts and chosen gains that ``fosmc reproduce`` reads.
+
 ``fosmc bounds [--controller NAME] [--xi-ratio R]``
     The fixed-time settling bounds of eqs. (18), (30), (31), (45), (46).
 
@@ -226,11 +230,33 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     except ImportError:
         raise OSError("fosmc tune needs Optuna: pip install 'fosmc[tune]'") from None
 
+    if args.fair:
+        return _cmd_tune_fair(args)
+    if args.config is None:
+        raise ValueError("fosmc tune needs a CONFIG.toml, or --fair for the fair search")
     out = args.out or f"fosmc-tune-{Path(args.config).stem}"
     _writable(out)
     report = tune(args.config, out, trials=args.trials, workers=args.workers,
                   quiet=args.quiet)  # fmt: skip
     print(report)
+    return 0
+
+
+def _cmd_tune_fair(args: argparse.Namespace) -> int:
+    from .experiments.fair import FairSettings, tune_fair
+
+    if args.config is not None:
+        raise ValueError("--fair takes no CONFIG.toml: the search is fixed")
+    st = FairSettings() if args.trials is None else FairSettings(trials=args.trials)
+    out = args.out or "fosmc-tune-fair"
+    _writable(out)
+    t0 = time.perf_counter()
+    files = tune_fair(out, st, cases=tuple(args.case), workers=args.workers, quiet=args.quiet)
+    for case, path in files.items():
+        print(f"case {case}: wrote {path}")
+    print(f"fair search: N = {st.trials} trials per controller and case, run to 2 N, "
+          f"in {time.perf_counter() - t0:.0f} s; ship with: cp {out}/fair_case*.json "
+          "src/fosmc/experiments/data/")  # fmt: skip
     return 0
 
 
@@ -320,11 +346,15 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--quiet", action="store_true", help="no progress bar")
     w.set_defaults(func=_cmd_sweep)
     t = sub.add_parser("tune", help="search gains with Optuna (resumable)")
-    t.add_argument("config", help="the TOML description ([tune] and random [axes])")
+    t.add_argument("config", nargs="?", help="the TOML description ([tune] and random [axes])")
     t.add_argument("--out", help="output folder (default fosmc-tune-<config name>)")
     t.add_argument("--trials", type=int, help="total number of trials (overrides the file)")
     t.add_argument("--workers", type=int, default=1, help="parallel worker processes")
     t.add_argument("--quiet", action="store_true", help="no progress output")
+    t.add_argument("--fair", action="store_true", help="the fair multi-objective search of "
+                   "every compared controller (fosmc.experiments.fair), no CONFIG")  # fmt: skip
+    t.add_argument("--case", type=int, nargs="+", choices=(1, 2), default=[1, 2],
+                   help="with --fair: the paper's cases to search (default 1 2)")  # fmt: skip
     t.set_defaults(func=_cmd_tune)
     b = sub.add_parser("bounds", help="the paper's fixed-time settling bounds")
     b.add_argument("--controller", default="AFoFxNTSM", help="FoFxNTSM or AFoFxNTSM")

@@ -19,11 +19,10 @@ import numpy as np
 from .. import control, metrics, robots, scenarios, theory
 from ..sim import SimulationResult, simulate
 from ._io import atomic_savefig, atomic_write_text
+from ._paper import PAPER_RMS
 
 __all__ = ["PAPER_RMS", "ReproduceSettings", "reproduce"]
 
-# Section 6 of the paper, rad.
-PAPER_RMS = {"AFoFxNTSM": (0.0124, 0.0125, 0.0123), "ATDENTSM": (0.0317, 0.0189, 0.0294)}
 SETTLE = 1e-2  # rad, threshold of the settling time in the tables
 
 
