@@ -12,20 +12,126 @@ The controller never sees ``external``: it is part of the true plant only.
 Your own functions may allocate arrays; the built-in ones do not, and are
 marked :func:`fosmc._inline.allocation_free`, which lets the loop skip numba's
 reference counting around them.
+
+The compiled functions read their parameter vectors with no bounds check, so
+a vector that is too short would be read out of bounds and give a wrong
+result with no error. :class:`Scenario` therefore checks every vector when it
+is built: it must be finite, and, for a function whose parameters are
+declared with :func:`register_params` (all the built-in ones are), of the
+declared length for the scenario's number of joints.
 """
 
 from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
+from typing import TypeVar
 
 import numpy as np
 from numba import njit
+from numba.extending import is_jitted
 
 from ._inline import allocation_free
-from ._validation import check_positive
+from ._validation import check_finite_array, check_positive, check_type
 
-__all__ = ["Scenario", "joint_sinusoid", "paper_case", "paper_external", "sinusoid_reference"]
+__all__ = [
+    "ParamSpec",
+    "Scenario",
+    "joint_sinusoid",
+    "no_external",
+    "paper_case",
+    "paper_external",
+    "register_params",
+    "sinusoid_reference",
+]
+
+K = TypeVar("K")
+
+
+@dataclasses.dataclass(frozen=True)
+class ParamSpec:
+    """The parameter vector that a compiled scenario function reads.
+
+    Parameters
+    ----------
+    length : int or callable, optional
+        Its length, or a function of the number of joints ``n`` that returns
+        it; ``None``: any length (the function does not read it, or checks it).
+    n_dof : int, optional
+        The only number of joints the function supports; ``None``: any.
+    layout : str
+        What the entries are, for the error message.
+    """
+
+    length: int | Callable[[int], int] | None = None
+    n_dof: int | None = None
+    layout: str = ""
+
+    def expected_length(self, n: int) -> int | None:
+        """The length of the vector for ``n`` joints, or ``None`` if any length will do."""
+        if self.length is None:
+            return None
+        return int(self.length(n) if callable(self.length) else self.length)
+
+
+_PARAMS: dict[object, ParamSpec] = {}
+
+
+def register_params(
+    kernel: K,
+    length: int | Callable[[int], int] | None = None,
+    *,
+    n_dof: int | None = None,
+    layout: str = "",
+) -> K:
+    """Declare the parameter vector of a compiled ``reference`` or ``external`` function.
+
+    A :class:`Scenario` built on ``kernel`` then refuses a parameter vector
+    of another length, or a number of joints other than ``n_dof``, instead of
+    letting the compiled code read out of bounds.
+
+    Parameters
+    ----------
+    kernel : numba dispatcher
+        The compiled function.
+    length : int or callable, optional
+        The vector's length, or a function of the number of joints that
+        returns it; default any length.
+    n_dof : int, optional
+        The only number of joints ``kernel`` supports (it writes that many
+        entries); default any.
+    layout : str, optional
+        What the entries are, for the error message.
+
+    Returns
+    -------
+    kernel
+        Unchanged, so that this can be applied as ``f = register_params(njit(f), 4)``.
+
+    Examples
+    --------
+    >>> from numba import njit
+    >>> @njit
+    ... def step_reference(t, p, q, qd, qdd):
+    ...     q[:] = p[0] if t >= p[1] else 0.0
+    ...     qd[:] = 0.0
+    ...     qdd[:] = 0.0
+    >>> step_reference = register_params(step_reference, 2, layout="[h, t0]")
+    >>> Scenario(step_reference, [0.5], no_external, [], [0.0], [0.0], 1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: reference_params of step_reference must hold 2 values [h, t0] for 1 joint, got 1
+    """
+    _PARAMS[kernel] = ParamSpec(length, n_dof, layout)
+    return kernel
+
+
+def param_spec(kernel: object) -> ParamSpec | None:
+    """The :class:`ParamSpec` declared for ``kernel``, or ``None`` if none was."""
+    try:
+        return _PARAMS.get(kernel)
+    except TypeError:  # unhashable
+        return None
 
 
 @allocation_free
@@ -42,6 +148,9 @@ def sinusoid_reference(t, p, q, qd, qdd):
         qdd[i] = -a * w * w * c
 
 
+register_params(sinusoid_reference, lambda n: 1 + 3 * n, layout="[w, A (n), φ (n), b (n)]")
+
+
 @allocation_free
 @njit(cache=True)
 def paper_external(t, q, qd, p, out):
@@ -56,11 +165,39 @@ def paper_external(t, q, qd, p, out):
     out[2] = kf * (-1.8 * qd[2] - 2.0 * np.sin(q[2])) + kd * 10.15 * np.sin(qd[2])
 
 
+register_params(paper_external, 2, n_dof=3, layout="[uncertainty scale, disturbance scale]")
+
+
 @allocation_free
 @njit(cache=True)
 def no_external(t, q, qd, p, out):
-    """No uncertainty and no disturbance."""
+    """No uncertainty and no disturbance; ``p`` is not read (any length, even 0)."""
     out[:] = 0.0
+
+
+register_params(no_external, None, layout="not read")
+
+
+def _check_params(name: str, kernel: Callable, p: object, n: int) -> np.ndarray:
+    """``p`` as a finite 1-D float64 vector of the length ``kernel`` declares for n joints."""
+    arr = check_finite_array(name, p)
+    if arr.ndim != 1:
+        raise ValueError(f"{name} must be a vector, shape (m,), got shape {arr.shape}")
+    arr = np.ascontiguousarray(arr)
+    spec = param_spec(kernel)
+    if spec is None:
+        return arr
+    fname = getattr(kernel, "__name__", repr(kernel))
+    if spec.n_dof is not None and n != spec.n_dof:
+        raise ValueError(f"{fname} is written for {spec.n_dof} joints, "
+                         f"but q0 has {n}")  # fmt: skip
+    want = spec.expected_length(n)
+    if want is not None and arr.size != want:
+        layout = f" {spec.layout}" if spec.layout else ""
+        joints = f"{n} joint" + ("s" if n != 1 else "")
+        raise ValueError(f"{name} of {fname} must hold {want} values{layout} for {joints}, "
+                         f"got {arr.size}")  # fmt: skip
+    return arr
 
 
 @dataclasses.dataclass(frozen=True)
@@ -70,15 +207,30 @@ class Scenario:
     Parameters
     ----------
     reference, reference_params
-        Compiled ``reference(t, p, q, qd, qdd)`` and its parameters.
+        Compiled (numba) ``reference(t, p, q, qd, qdd)`` and its parameters,
+        a finite vector.
     external, external_params
-        Compiled ``external(t, q, qd, p, out)`` (τ_f + τ_d) and its parameters.
+        Compiled (numba) ``external(t, q, qd, p, out)`` (τ_f + τ_d) and its
+        parameters, a finite vector.
     q0, qd0 : array_like, shape (n,)
-        Initial joint state (rad, rad/s).
+        Initial joint state (rad, rad/s), finite, ``n >= 1``.
     horizon : float
-        Simulated time, s.
+        Simulated time, s, > 0.
     name : str
         A label.
+
+    Raises
+    ------
+    TypeError
+        If ``reference`` or ``external`` is not a numba-compiled function, an
+        array does not hold real numbers, or ``name`` is not a string.
+    ValueError
+        If ``horizon`` is not a finite positive number; ``q0`` is empty, not
+        a vector, or not finite; ``qd0`` is not finite or not of the shape of
+        ``q0``; a parameter vector is not finite, or not of the length that
+        its function declares (see :func:`register_params`): 1 + 3n for
+        :func:`sinusoid_reference`, 2 for :func:`paper_external`, which also
+        needs n = 3.
     """
 
     reference: Callable
@@ -91,15 +243,42 @@ class Scenario:
     name: str = "scenario"
 
     def __post_init__(self) -> None:
+        for role in ("reference", "external"):
+            f = getattr(self, role)
+            if not is_jitted(f):
+                raise TypeError(f"{role} must be a numba-compiled function (@njit), got {f!r}")
+        if isinstance(self.horizon, (bool, np.bool_)):
+            raise TypeError(f"horizon must be a number of seconds, got {self.horizon!r}")
         check_positive("horizon", self.horizon)
-        q0 = np.asarray(self.q0, dtype=float)
-        qd0 = np.asarray(self.qd0, dtype=float)
-        if q0.ndim != 1 or qd0.shape != q0.shape or not np.all(np.isfinite(q0)):
-            raise ValueError(f"q0 and qd0 must be finite of one shape (n,), got {q0}, {qd0}")
+        check_type("name", self.name, str, "a str")
+        q0 = check_finite_array("q0", self.q0)
+        if q0.ndim != 1 or q0.size == 0:
+            raise ValueError(f"q0 must be a non-empty vector, shape (n,) with n >= 1, "
+                             f"got shape {q0.shape}")  # fmt: skip
+        qd0 = check_finite_array("qd0", self.qd0)
+        if qd0.shape != q0.shape:
+            raise ValueError(f"qd0 must have the shape of q0, {q0.shape}, got {qd0.shape}")
+        q0, qd0 = np.ascontiguousarray(q0), np.ascontiguousarray(qd0)
+        n = q0.size
+        rp = _check_params("reference_params", self.reference, self.reference_params, n)
+        ep = _check_params("external_params", self.external, self.external_params, n)
         object.__setattr__(self, "q0", q0)
         object.__setattr__(self, "qd0", qd0)
-        object.__setattr__(self, "reference_params", np.asarray(self.reference_params, float))
-        object.__setattr__(self, "external_params", np.asarray(self.external_params, float))
+        object.__setattr__(self, "reference_params", rp)
+        object.__setattr__(self, "external_params", ep)
+
+    def check(self) -> None:
+        """Check again that the arrays are finite (they may have been changed in place).
+
+        :func:`fosmc.simulate` calls it before each run; the shapes cannot change.
+
+        Raises
+        ------
+        ValueError
+            If ``q0``, ``qd0`` or a parameter vector holds a NaN or infinite value.
+        """
+        for name in ("q0", "qd0", "reference_params", "external_params"):
+            check_finite_array(name, getattr(self, name))
 
     @property
     def n_dof(self) -> int:

@@ -3,12 +3,21 @@
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
-from .._validation import check_positive
+from .._validation import (
+    check_bound,
+    check_finite_array,
+    check_int,
+    check_positive,
+    check_real_array,
+    check_type,
+)
 from ..control.base import Controller
 from ..robots.base import Manipulator
+from ..robots.kernels import DynamicsKernel as _KernelTuple
 from ..scenarios import Scenario
 from . import _loop
 from .result import SimulationDiverged, SimulationResult
@@ -20,6 +29,50 @@ _REASONS = {
     _loop.Q_BOUND: "tracking error beyond q_bound",
     _loop.TAU_BOUND: "torque beyond tau_bound",
 }
+
+MEMORY_FRACTION = 0.5  # of physical memory, the most one run's arrays may take
+MEMORY_FALLBACK = 4 * 2**30  # bytes, where physical memory cannot be read
+
+
+def _memory_limit() -> tuple[int, str]:
+    """The bytes one run may allocate, and where the figure comes from."""
+    try:
+        phys = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (AttributeError, ValueError, OSError):
+        phys = -1
+    if phys > 0:
+        return int(MEMORY_FRACTION * phys), (
+            f"{MEMORY_FRACTION:.0%} of the {_bytes(phys)} of physical memory"
+        )
+    return MEMORY_FALLBACK, "the fixed cap (physical memory is unknown here)"
+
+
+def _bytes(b: float) -> str:
+    """``b`` bytes, with a binary unit: '1.5 GiB'."""
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if abs(b) < 1024 or unit == "PiB":
+            return f"{b:.3g} {unit}" if unit != "B" else f"{int(b)} B"
+        b /= 1024
+    raise AssertionError  # pragma: no cover
+
+
+def _check_memory(need: int, horizon: float, dt: float, n_steps: int) -> None:
+    """Refuse a run whose arrays would take more than :func:`_memory_limit`."""
+    limit, source = _memory_limit()
+    if need > limit:
+        raise ValueError(
+            f"horizon = {horizon:g} s at dt = {dt:g} s is {n_steps} steps, whose arrays need "
+            f"{need} bytes ({_bytes(need)}), more than the {limit} bytes ({_bytes(limit)}) "
+            f"one run may take ({source}); shorten the horizon or raise dt"
+        )
+
+
+def _check_params(name: str, kernel: object, n: int) -> np.ndarray:
+    """The kernel's parameter vector, checked to be finite real numbers."""
+    check_type(f"{name}.kernel()", kernel, _KernelTuple, "a fosmc.robots.kernels.DynamicsKernel")
+    if kernel.n_dof != n:
+        raise ValueError(f"{name}.kernel() is for {kernel.n_dof} joints, the model has {n}")
+    return check_finite_array(f"{name} parameters ({name}.kernel().params)", kernel.params)
 
 
 def simulate(
@@ -45,26 +98,33 @@ def simulate(
     Parameters
     ----------
     robot : Manipulator
-        The true plant.
+        The true plant; its parameters must be finite.
     controller : Controller
         Gains and law, e.g. ``control.AFoFxNTSM.paper()``.
     scenario : Scenario
-        Reference, uncertainty and disturbance, initial state, horizon.
+        Reference, uncertainty and disturbance, initial state, horizon. The
+        horizon must be an integer multiple of ``dt`` (relative tolerance
+        1e-9), and at least ``dt``.
     dt : float, default 1e-4
-        Plant step, s.
+        Plant step, s, > 0.
     control_dt : float, default 1e-3
         Control period, s; an integer multiple of ``dt``.
     nominal : Manipulator, optional
         The controller's model; default ``robot`` itself, which the
         controller then knows exactly but without τ_f and τ_d.
-    tau_max : float or array, default inf
-        Actuator saturation, N m (per joint if an array).
+    tau_max : float or array of shape (n,), default inf
+        Actuator saturation, N m (per joint if an array), > 0; ``inf`` for
+        none.
     noise : (float, float), default (0, 0)
-        Standard deviation of Gaussian noise on measured q (rad) and q̇ (rad/s).
+        Standard deviation of Gaussian noise on measured q (rad) and q̇ (rad/s),
+        finite and >= 0.
     seed : int, default 0
-        Seed of the noise.
+        Seed of the noise, an integer in [0, 2**32 - 1] (the compiled
+        generator's seed is 32 bits: a larger seed would silently repeat a
+        smaller one).
     q_bound, tau_bound : float
-        Divergence thresholds on |q - q_d| (rad) and |τ| (N m).
+        Divergence thresholds on |q - q_d| (rad) and |τ| (N m), > 0; ``inf``
+        for none.
 
     Returns
     -------
@@ -72,10 +132,26 @@ def simulate(
 
     Raises
     ------
+    TypeError
+        If ``robot`` or ``nominal`` is not a :class:`~fosmc.robots.Manipulator`,
+        ``controller`` not a :class:`~fosmc.control.Controller`, ``scenario``
+        not a :class:`~fosmc.scenarios.Scenario`, ``seed`` not an integer, or
+        an array argument does not hold real numbers.
+    ValueError
+        If a step, the horizon or an option is out of its range, the numbers
+        of joints disagree, a model's parameters or the scenario's arrays are
+        not finite, or the run's arrays would need more than half of the
+        physical memory (the message gives the bytes needed and available).
+        Every check is made before anything is compiled or allocated.
     SimulationDiverged
         If the state or the torque becomes non-finite or leaves the bounds;
         the message gives the time and the state.
     """
+    check_type("robot", robot, Manipulator, "a fosmc.robots.Manipulator")
+    check_type("controller", controller, Controller, "a fosmc.control.Controller")
+    check_type("scenario", scenario, Scenario, "a fosmc.scenarios.Scenario")
+    if nominal is not None:
+        check_type("nominal", nominal, Manipulator, "a fosmc.robots.Manipulator or None")
     dt = check_positive("dt", dt)
     control_dt = check_positive("control_dt", control_dt)
     if dt > control_dt:
@@ -92,13 +168,44 @@ def simulate(
     nominal = robot if nominal is None else nominal
     if nominal.n_dof != n:
         raise ValueError(f"nominal model has {nominal.n_dof} joints, robot has {n}")
-    n_steps = round(scenario.horizon / dt)
+    scenario.check()
+    horizon = float(scenario.horizon)
+    if dt > horizon:
+        raise ValueError(f"dt must not exceed the scenario's horizon = {horizon:g} s, got {dt:g}")
+    n_steps = round(horizon / dt)
+    if not math.isclose(n_steps * dt, horizon, rel_tol=1e-9):
+        raise ValueError(
+            f"the scenario's horizon must be an integer multiple of dt: {horizon:g} / {dt:g} = "
+            f"{horizon / dt:.10g}; the run would end at {n_steps * dt:.10g} s"
+        )
+    tau_arr = check_real_array("tau_max", tau_max)
+    if tau_arr.shape not in ((), (n,)):
+        raise ValueError(f"tau_max must be a number or have shape ({n},), got shape "
+                         f"{tau_arr.shape}")  # fmt: skip
+    if not np.all(tau_arr > 0):  # NaN fails too
+        raise ValueError(f"tau_max must lie in (0, inf] (inf for no saturation), got {tau_max!r}")
+    noise_arr = check_finite_array("noise", noise)
+    if noise_arr.shape != (2,):
+        raise ValueError(f"noise must be 2 standard deviations (q, qd), got shape "
+                         f"{noise_arr.shape}: {noise!r}")  # fmt: skip
+    if np.any(noise_arr < 0):
+        raise ValueError(f"noise must be >= 0 (standard deviations), got {noise!r}")
+    q_bound = check_bound("q_bound", q_bound)
+    tau_bound = check_bound("tau_bound", tau_bound)
+    seed = check_int("seed", seed, 0, 2**32 - 1)
+    width = 5 * n + 1  # T, Q, QD, QR, TAU, S
+    _check_memory((n_steps + 1) * width * 8, horizon, dt, n_steps)
     plant, nom = robot.kernel(), nominal.kernel()
+    _check_params("robot", plant, n)
+    _check_params("nominal", nom, n)
     ck = controller.lower(n, control_dt, scenario.horizon)
     ops = tuple(np.array(a, dtype=float) for a in ck.ops)
     adapt = ck.adapt.copy()
-    tmax = np.broadcast_to(np.asarray(tau_max, dtype=float), (n,)).copy()
-    noise_arr = np.asarray(noise, dtype=float).reshape(2)
+    check_finite_array(f"{controller.name} gains (controller.lower().gains)", ck.gains)
+    check_finite_array(f"{controller.name} initial state (controller.lower().adapt)", adapt)
+    need = (n_steps + 1) * (width + adapt.size) * 8 + sum(a.nbytes for a in ops)
+    _check_memory(need, horizon, dt, n_steps)
+    tmax = np.broadcast_to(tau_arr, (n,)).copy()
     N = n_steps + 1
     T = np.empty(N)
     Q, QD, QR, TAU, S = (np.empty((N, n)) for _ in range(5))
@@ -110,7 +217,7 @@ def simulate(
     status, k = loop(
         plant.params, nom.params, scenario.reference_params, scenario.external_params,
         ck.gains, ops, adapt, scenario.q0, scenario.qd0, dt, ratio, n_steps, tmax,
-        float(q_bound), float(tau_bound), noise_arr, int(seed), T, Q, QD, QR, TAU, S, A,
+        q_bound, tau_bound, noise_arr, seed, T, Q, QD, QR, TAU, S, A,
         *_loop.workspace(n),
     )  # fmt: skip
     if status != _loop.OK:
