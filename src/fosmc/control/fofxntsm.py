@@ -16,6 +16,7 @@ from .base import Controller, ControllerKernel, register
 __all__ = ["AFoFxNTSM", "FoFxNTSM", "FxNTSM"]
 
 _POS = (0.0, None, True, False)
+FRACTIONAL_KINDS = ("rl", "caputo")  # the kinds offered by fractional_kind
 
 
 @register
@@ -46,8 +47,31 @@ class FoFxNTSM(Controller):
     fractional_method : {"soe", "gl"}
         Streaming operator for the three fractional terms.
     fractional_kind : {"rl", "caputo"}
-        Riemann–Liouville (the paper's Definition 1) or Caputo. With RL and
-        ε(0) != 0, D^α ε carries ε(0) t^-α / Γ(1-α), a large torque at t -> 0.
+        Kind of the fractional terms; either way the law's δ3 D^α ε is exactly
+        the derivative of the surface's memory term, so that (19)–(21) leave
+        the reaching law (21) in ṡ.
+
+        ``"rl"`` (default): Riemann–Liouville, the paper's Definition 1. The
+        surface term of (9) is the RL integral I^(1-α) ε and the law uses its
+        derivative, the RL D^α ε. With ε(0) != 0 that contains
+        ε(0) t^-α / Γ(1-α), a large torque as t -> 0.
+
+        ``"caputo"``: our option, not the paper's. The law's D^α ε and
+        D^α1 sign(s) are Caputo derivatives, and the surface integrates the
+        error from its first sample,
+        s = ε̇ + δ1 sig^β1(ε) + δ2 sig^β2(ε) + δ3 I^(1-α)[ε - ε(0)],
+        since d/dt I^(1-α)[ε - ε(0)] = RL D^α[ε - ε(0)] = Caputo D^α ε; ε(0)
+        is the error of the first control tick, kept in the controller's state.
+        (With I^(1-α) ε in the surface, ṡ would keep δ3 ε(0) t^-α / Γ(1-α),
+        which the law does not cancel.) The price: this memory term does not
+        vanish with ε, it tends to -δ3 ε(0) t^(1-α) / Γ(2-α), so on s = 0 the
+        error does not converge to zero. It settles at a fraction of ε(0) and
+        then drifts slowly back towards it (Case 1, control_dt = 1e-3:
+        ε(20 s) = (-0.090, -0.090, 0.373) rad from ε(0) = (-0.2, -0.2, 0.8),
+        against 4e-5 rad with RL). Every surface whose derivative's memory
+        term is the Caputo D^α ε differs from the RL one by
+        -δ3 ε(0) t^(1-α) / Γ(2-α) + const, so every consistent Caputo surface
+        does this. Use ``"rl"`` to track.
     tol : float
         SOE kernel tolerance, in (0, 1).
     """
@@ -88,7 +112,7 @@ class FoFxNTSM(Controller):
     def __post_init__(self) -> None:
         super().__post_init__()
         check_choice("fractional_method", self.fractional_method, ("soe", "gl"))
-        check_choice("fractional_kind", self.fractional_kind, ("rl", "caputo"))
+        check_choice("fractional_kind", self.fractional_kind, FRACTIONAL_KINDS)
 
     @classmethod
     def paper(cls) -> FoFxNTSM:
@@ -104,12 +128,19 @@ class FoFxNTSM(Controller):
                 g[i] = control_dt
             elif k in ("adaptive", "integer"):
                 g[i] = 0.0
+            elif k == "caputo":
+                g[i] = 1.0 if self.fractional_kind == "caputo" else 0.0
             elif hasattr(self, k):
                 g[i] = getattr(self, k)
         return g
 
     def lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
-        """The compiled law, gains, fractional operators (one channel per joint), l̂(0)."""
+        """The compiled law, gains, fractional operators (one channel per joint), l̂(0).
+
+        The operators are D^(α-1) ε (the surface's I^(1-α), fed ε - ε(0) for
+        Caputo), D^α ε and D^α1 sign(s), of ``fractional_kind``; see
+        ``_fosmc_law``.
+        """
         ops = []
         for order in (self.alpha - 1.0, self.alpha, self.alpha1):
             op = StreamingOperator(
