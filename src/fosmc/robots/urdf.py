@@ -4,19 +4,42 @@ Pinocchio (the ``urdf`` extra, ``pin``) parses the file and locks the joints
 that are not chosen (their mass is kept, by ``pinocchio.buildReducedModel``);
 the kinematic tree is then lowered to the flat arrays of
 :mod:`fosmc.robots._tree`, so that the simulator runs the robot at compiled
-speed with no Python per step. Revolute joints (``revolute`` and, locked or
-chosen, ``continuous`` is refused) are supported; a prismatic joint must be
-locked.
+speed with no Python per step.
+
+Joints. ``revolute`` and ``continuous`` joints move (a continuous joint is a
+revolute joint without limits; it moves by default, and a locked one is
+locked at the angle given). A ``prismatic`` joint must be locked (at the
+position given, default 0); ``planar`` and ``floating`` joints are locked at
+their neutral pose.
+
+Physical validity. :meth:`URDFRobot.from_urdf` refuses, with the file and the
+link or joint in the message: a missing, malformed or non-finite number in an
+origin, axis, mass, inertia, limit or dynamics element (urdfdom would print
+an error and take 0); a negative mass; an inertia tensor with a negative
+principal moment; a zero axis; limits with lower > upper; and a mass matrix
+that is singular (a joint that moves nothing). With ``check_inertia=
+"physical"`` (the default) it also refuses what no rigid body can have: mass
+0 with a nonzero inertia, a mass > 0 whose inertia is not positive definite,
+and principal moments that break the triangle inequality I1 <= I2 + I3 (with
+a tolerance of 1e-6 of the trace). A massless frame (mass 0 and zero
+inertia, such as ``tool0``) is accepted. ``check_inertia="psd"`` accepts
+these: it is meant for identified parameter sets, which are often only
+dynamically equivalent to a real arm. The PUMA 560 file shipped with fosmc
+is one (Corke & Armstrong-Hélouvry's: link 1 is massless with Izz = 0.35 kg
+m², link 3 breaks the triangle inequality by 0.0075 kg m²) and is loaded
+with ``"psd"`` unless told otherwise.
 """
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
+from .._validation import check_choice, check_real_array
 from . import _tree
 from .base import RecursiveModel
 
@@ -47,7 +70,115 @@ class URDFError(ValueError):
     """A URDF file that cannot be used; the message names the file and the problem."""
 
 
-def _check_xml(path: Path) -> dict[str, str]:
+_SHIPPED_PUMA = Path(__file__).with_name("data") / "puma560.urdf"
+INERTIA_CHECKS = ("physical", "psd")
+_MOVING = ("revolute", "continuous")
+_TRIANGLE_TOL = 1e-6  # of the trace: rounding in the file, not a physical violation
+_PSD_TOL = 1e-9  # of the largest principal moment
+
+
+def _gravity(value: object) -> np.ndarray:
+    """``value`` as 3 finite floats, or a ValueError naming ``gravity``."""
+    g = check_real_array("gravity", value)
+    if g.shape != (3,) or not np.all(np.isfinite(g)):
+        raise ValueError(f"gravity must be 3 finite values (m/s², base frame), got {value!r}")
+    return g
+
+
+def _numbers(path: Path, where: str, elem: ET.Element | None, attr: str, count: int,
+             default: str | None = None) -> np.ndarray:  # fmt: skip
+    """The ``count`` finite floats of attribute ``attr`` of ``elem``, or a URDFError."""
+    text = None if elem is None else elem.get(attr)
+    if text is None:
+        if default is None:
+            tag = "the element" if elem is None else f"<{elem.tag}>"
+            raise URDFError(f"{path}: {where}: {tag} has no {attr}= value")
+        text = default
+    try:
+        vals = [float(v) for v in text.split()]
+    except ValueError:
+        raise URDFError(f"{path}: {where}: {attr}={text!r} is not {count} number(s)") from None
+    if len(vals) != count:
+        raise URDFError(f"{path}: {where}: {attr}={text!r} must hold {count} number(s), "
+                        f"got {len(vals)}")  # fmt: skip
+    if not all(math.isfinite(v) for v in vals):
+        raise URDFError(f"{path}: {where}: {attr}={text!r} must be finite")
+    return np.array(vals)
+
+
+def _origin(path: Path, where: str, parent: ET.Element) -> None:
+    origin = parent.find("origin")
+    if origin is not None:
+        _numbers(path, f"{where} <origin>", origin, "xyz", 3, "0 0 0")
+        _numbers(path, f"{where} <origin>", origin, "rpy", 3, "0 0 0")
+
+
+def _check_inertial(path: Path, name: str, inertial: ET.Element, mode: str) -> None:
+    """Mass and inertia of link ``name``: present, finite and physically valid for ``mode``."""
+    where = f"link {name!r}"
+    _origin(path, where, inertial)
+    mass_el = inertial.find("mass")
+    if mass_el is None:
+        raise URDFError(f"{path}: {where}: <inertial> has no <mass>")
+    (m,) = _numbers(path, where, mass_el, "value", 1)
+    inertia_el = inertial.find("inertia")
+    if inertia_el is None:
+        raise URDFError(f"{path}: {where}: <inertial> has no <inertia>")
+    v = {k: _numbers(path, where, inertia_el, k, 1)[0]
+         for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}  # fmt: skip
+    inertia = np.array([[v["ixx"], v["ixy"], v["ixz"]],
+                        [v["ixy"], v["iyy"], v["iyz"]],
+                        [v["ixz"], v["iyz"], v["izz"]]])  # fmt: skip
+    if m < 0:
+        raise URDFError(f"{path}: {where}: mass must be >= 0, got {m:g} kg")
+    moments = np.linalg.eigvalsh(inertia)
+    scale = float(np.max(np.abs(moments)))
+    shown = ", ".join(f"{x:.6g}" for x in moments)
+    if moments[0] < -_PSD_TOL * scale:
+        raise URDFError(f"{path}: {where}: the inertia tensor is not positive semidefinite: "
+                        f"principal moments {shown} kg m²")  # fmt: skip
+    if mode == "psd":
+        return
+    hint = ' (check_inertia="psd" accepts parameter sets that are not physically consistent)'
+    if m == 0:
+        if scale > 0:
+            raise URDFError(f"{path}: {where}: mass 0 with a nonzero inertia (principal "
+                            f"moments {shown} kg m²) is not physically possible; a massless "
+                            f"link must have zero inertia{hint}")  # fmt: skip
+        return  # a massless frame
+    trace = float(np.sum(moments))
+    if moments[0] <= 1e-12 * trace:
+        raise URDFError(f"{path}: {where}: the inertia tensor of a body of mass {m:g} kg must "
+                        f"be positive definite: principal moments {shown} kg m²{hint}")  # fmt: skip
+    if moments[2] > moments[0] + moments[1] + _TRIANGLE_TOL * trace:
+        raise URDFError(f"{path}: {where}: the principal moments {shown} kg m² break the "
+                        f"triangle inequality (the largest, {moments[2]:.6g}, exceeds the sum "
+                        f"of the others, {moments[0] + moments[1]:.6g}){hint}")  # fmt: skip
+
+
+def _check_joint(path: Path, j: ET.Element) -> None:
+    """Origin, axis, limits and dynamics of joint ``j``: well-formed and finite."""
+    where = f"joint {j.get('name')!r}"
+    _origin(path, where, j)
+    axis_el = j.find("axis")
+    if axis_el is not None:
+        axis = _numbers(path, f"{where} <axis>", axis_el, "xyz", 3, "1 0 0")
+        if j.get("type") != "fixed" and not np.linalg.norm(axis) > 1e-9:
+            raise URDFError(f"{path}: {where}: the axis {axis_el.get('xyz')!r} is zero")
+    limit = j.find("limit")
+    if limit is not None:
+        vals = {k: _numbers(path, f"{where} <limit>", limit, k, 1, "0")[0]
+                for k in ("lower", "upper", "effort", "velocity")}  # fmt: skip
+        if vals["lower"] > vals["upper"]:
+            raise URDFError(f"{path}: {where}: limit lower = {vals['lower']:g} exceeds "
+                            f"upper = {vals['upper']:g}")  # fmt: skip
+    dyn = j.find("dynamics")
+    if dyn is not None:
+        for k in ("damping", "friction"):
+            _numbers(path, f"{where} <dynamics>", dyn, k, 1, "0")
+
+
+def _check_xml(path: Path, mode: str) -> dict[str, str]:
     """Validate what Pinocchio would accept silently; return joint name -> type."""
     if not path.is_file():
         raise URDFError(f"{path}: no such file")
@@ -68,7 +199,53 @@ def _check_xml(path: Path) -> dict[str, str]:
             raise URDFError(
                 f"{path}: link {name!r} (moved by joint {j.get('name')!r}) has no <inertial>"
             )
+    for link in root.findall("link"):
+        el = link.find("inertial")
+        if el is not None:
+            _check_inertial(path, str(link.get("name")), el, mode)
+    for j in root.findall("joint"):
+        _check_joint(path, j)
     return joints
+
+
+def _lowered_axis(short: str, jm) -> np.ndarray | None:
+    """The unit axis of a revolute Pinocchio joint model, or None if it is not revolute."""
+    if short in ("JointModelRX", "JointModelRY", "JointModelRZ",
+                 "JointModelRUBX", "JointModelRUBY", "JointModelRUBZ"):  # fmt: skip
+        return np.eye(3)["XYZ".index(short[-1])]
+    if short in ("JointModelRevoluteUnaligned", "JointModelRevoluteUnboundedUnaligned"):
+        a = np.asarray(jm.extract().axis, dtype=float)
+        return a / np.linalg.norm(a)
+    return None
+
+
+def _check_mass_matrix(path: Path, pin, model, names: list[str]) -> None:
+    """Refuse a model whose mass matrix is singular at the neutral pose or at 4 random poses."""
+    data = model.createData()
+    rng = np.random.default_rng(0)
+    for k in range(5):
+        q = pin.neutral(model)
+        if k:
+            for jid in range(1, model.njoints):
+                jm, th = model.joints[jid], rng.uniform(-np.pi, np.pi)
+                q[jm.idx_q : jm.idx_q + jm.nq] = (np.cos(th), np.sin(th)) if jm.nq == 2 else th
+        M = pin.crba(model, data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        eig = np.linalg.eigvalsh(M)
+        if not eig[0] > 1e-12 * max(eig[-1], 0.0):
+            diag = np.diag(M)
+            worst = names[int(np.argmin(diag))]
+            what = (f"joint {worst!r} moves no mass or inertia about its axis"
+                    if diag.min() <= 1e-12 * max(diag.max(), 0.0)
+                    else f"smallest eigenvalue {eig[0]:.3g}, largest {eig[-1]:.3g}")  # fmt: skip
+            raise URDFError(f"{path}: the mass matrix is singular ({what}); every moving joint "
+                            "must move some mass or inertia")  # fmt: skip
+
+
+_ARRAY_SHAPES: dict[str, tuple[int, ...]] = {
+    "parent": (), "R0": (3, 3), "p0": (3,), "axis": (3,), "mass": (), "com": (3,),
+    "inertia": (3, 3), "armature": (),
+}  # fmt: skip
 
 
 class URDFRobot(RecursiveModel):
@@ -94,6 +271,34 @@ class URDFRobot(RecursiveModel):
     def __init__(self, arrays: Mapping[str, np.ndarray], gravity: Sequence[float],
                  joint_names: list[str], name: str = "URDFRobot", viscous: object = None,
                  coulomb: object = None) -> None:  # fmt: skip
+        missing = [k for k in _ARRAY_SHAPES if k not in arrays]
+        if missing:
+            raise ValueError(f"arrays lacks {', '.join(missing)}; it needs "
+                             f"{', '.join(_ARRAY_SHAPES)}")  # fmt: skip
+        n = int(np.size(arrays["parent"]))
+        if n < 1:
+            raise ValueError("a URDFRobot needs at least one moving joint, got none")
+        checked = {}
+        for key, tail in _ARRAY_SHAPES.items():
+            a = check_real_array(f"arrays[{key!r}]", arrays[key])
+            if a.shape != (n, *tail):
+                raise ValueError(f"arrays[{key!r}] must have shape {(n, *tail)}, got {a.shape}")
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"arrays[{key!r}] must be finite, got {a}")
+            checked[key] = a
+        parent = checked["parent"]
+        if (
+            np.any(parent != np.round(parent))
+            or np.any(parent < -1)
+            or np.any(parent >= np.arange(n))
+        ):
+            raise ValueError(f"arrays['parent'] must list, for each joint, an earlier joint "
+                             f"or -1, got {parent}")  # fmt: skip
+        if np.any(checked["mass"] < 0) or np.any(checked["armature"] < 0):
+            raise ValueError(f"masses and armatures must be >= 0, got {checked['mass']} and "
+                             f"{checked['armature']}")  # fmt: skip
+        if len(joint_names) != n:
+            raise ValueError(f"joint_names must name the {n} joints, got {list(joint_names)}")
         self.parent = np.ascontiguousarray(arrays["parent"], dtype=np.int64)
         self.R0 = np.ascontiguousarray(arrays["R0"], dtype=float)
         self.p0 = np.ascontiguousarray(arrays["p0"], dtype=float)
@@ -103,7 +308,7 @@ class URDFRobot(RecursiveModel):
         self.inertias = np.ascontiguousarray(arrays["inertia"], dtype=float)
         self.armature = np.ascontiguousarray(arrays["armature"], dtype=float)
         self.n_dof = int(self.parent.size)
-        self.gravity_vector = np.asarray(gravity, dtype=float).reshape(3)
+        self.gravity_vector = _gravity(gravity)
         self.joint_names = list(joint_names)
         self.name = name
         super().__init__(viscous, coulomb)
@@ -117,6 +322,7 @@ class URDFRobot(RecursiveModel):
         locked: Mapping[str, float] | None = None,
         gravity: Sequence[float] = (0.0, 0.0, -9.81),
         armature: Sequence[float] | None = None,
+        check_inertia: str | None = None,
     ) -> URDFRobot:
         """Load a URDF robot.
 
@@ -125,39 +331,86 @@ class URDFRobot(RecursiveModel):
         path : path
             The URDF file.
         joints : sequence of str, optional
-            The joints that move; default every revolute joint. The others are
-            locked.
+            The joints that move, revolute or continuous; default every
+            revolute and continuous joint. The others are locked. An empty
+            sequence is refused.
         locked : mapping of str to float, optional
-            Positions (rad or m) of locked joints; default 0.
+            Positions (rad or m) of locked joints, finite; default 0. Only
+            revolute, continuous and prismatic joints take a position.
         gravity : sequence of 3 floats
-            Gravity in the base frame, m/s².
+            Gravity in the base frame, m/s², finite.
         armature : sequence of float, optional
-            Rotor inertia reflected to each moving joint (URDF has no field for it).
+            Rotor inertia reflected to each moving joint (URDF has no field
+            for it), finite and >= 0.
+        check_inertia : {"physical", "psd"}, optional
+            How strictly the links' masses and inertias are checked (see the
+            module's docstring): ``"physical"``, the default, accepts only
+            what a rigid body can have; ``"psd"`` accepts any mass >= 0 and
+            positive semidefinite inertia. Default ``"psd"`` for the PUMA 560
+            file shipped with fosmc, whose identified parameters are not
+            physically consistent.
 
         Raises
         ------
         URDFError
-            Missing file, malformed XML, a moving link without inertia, an
-            unsupported joint type, or an unknown joint name.
+            With the file and the link or joint: missing file, malformed XML,
+            a moving link without inertia, a missing, malformed or
+            non-finite number, a physically invalid mass or inertia, a zero
+            axis, an unsupported joint type, an unknown joint name, a joint
+            both moving and locked, no joint to move, or a singular mass
+            matrix.
+        TypeError
+            If ``joints`` is a string, or a value is not a real number.
+        ValueError
+            If ``gravity`` is not 3 finite values, or ``armature`` not
+            finite, >= 0 and one value per moving joint.
         """
         import pinocchio as pin
 
         path = Path(path)
-        types = _check_xml(path)
+        g = _gravity(gravity)
+        if check_inertia is None:
+            shipped = path.is_file() and path.resolve() == _SHIPPED_PUMA.resolve()
+            check_inertia = "psd" if shipped else "physical"
+        mode = check_choice("check_inertia", check_inertia, INERTIA_CHECKS)
+        if isinstance(joints, str):
+            raise TypeError(f"joints must be a sequence of joint names, not the string "
+                            f"{joints!r} (write [{joints!r}])")  # fmt: skip
+        types = _check_xml(path, mode)
         movable = [n for n, t in types.items() if t not in ("fixed", None)]
         if joints is None:
-            joints = [n for n in movable if types[n] == "revolute"]
+            joints = [n for n in movable if types[n] in _MOVING]
+            if not joints:
+                others = ", ".join(f"{n} ({types[n]})" for n in types) or "no joints"
+                raise URDFError(f"{path}: no joint to move: the file has no revolute or "
+                                f"continuous joint ({others})")  # fmt: skip
+        joints = list(joints)
+        if not joints:
+            raise URDFError(f"{path}: joints= is empty; choose at least one of "
+                            f"{', '.join(n for n in movable if types[n] in _MOVING)}")  # fmt: skip
+        dup = sorted({j for j in joints if joints.count(j) > 1})
+        if dup:
+            raise URDFError(f"{path}: joints= names {', '.join(map(repr, dup))} more than once")
         for j in joints:
             if j not in types:
                 raise URDFError(f"{path}: unknown joint {j!r} in joints=; the file has "
                                 f"{', '.join(movable)}")  # fmt: skip
-            if types[j] != "revolute":
+            if types[j] not in _MOVING:
                 raise URDFError(f"{path}: joint {j!r} of type {types[j]!r} is not supported; "
-                                "only revolute joints can move (lock the others)")  # fmt: skip
+                                "only revolute and continuous joints can move "
+                                "(lock the others)")  # fmt: skip
         locked = dict(locked or {})
-        for j in locked:
+        for j, value in locked.items():
             if j not in types:
                 raise URDFError(f"{path}: unknown joint {j!r} in locked=")
+            if j in joints:
+                raise URDFError(f"{path}: joint {j!r} is both in joints= and in locked=")
+            if types[j] not in ("revolute", "continuous", "prismatic"):
+                raise URDFError(f"{path}: joint {j!r} of type {types[j]!r} cannot be locked "
+                                "at a position; it is locked at its neutral pose")  # fmt: skip
+            v = check_real_array(f"locked[{j!r}]", value)
+            if v.shape != () or not np.isfinite(v):
+                raise URDFError(f"{path}: locked[{j!r}] must be a finite number, got {value!r}")
         try:
             full = pin.buildModelFromUrdf(str(path))
         except Exception as exc:  # Pinocchio's own parse errors
@@ -169,19 +422,20 @@ class URDFRobot(RecursiveModel):
             if name not in joints:
                 lock_ids.append(jid)
                 if name in locked:
-                    q_ref[full.joints[jid].idx_q] = locked[name]
+                    jm, v = full.joints[jid], float(locked[name])
+                    if jm.nq == 2:  # continuous: (cos, sin) of the angle
+                        q_ref[jm.idx_q : jm.idx_q + 2] = (np.cos(v), np.sin(v))
+                    else:
+                        q_ref[jm.idx_q] = v
         model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full
-        model.gravity.linear = np.asarray(gravity, dtype=float)
+        model.gravity.linear = g
         n = model.nv
         arrays = {k: [] for k in ("parent", "R0", "p0", "axis", "mass", "com", "inertia")}
         for jid in range(1, model.njoints):
             jm = model.joints[jid]
             short = jm.shortname()
-            if short in ("JointModelRX", "JointModelRY", "JointModelRZ"):
-                axis = np.eye(3)["XYZ".index(short[-1])]
-            elif short == "JointModelRevoluteUnaligned":
-                axis = np.asarray(jm.axis, dtype=float)
-            else:
+            axis = _lowered_axis(short, jm)
+            if axis is None:
                 raise URDFError(f"{path}: joint {model.names[jid]!r} is a {short}, "
                                 "not a revolute joint")  # fmt: skip
             pl = model.jointPlacements[jid]
@@ -194,12 +448,18 @@ class URDFRobot(RecursiveModel):
             arrays["com"].append(np.array(inert.lever))
             arrays["inertia"].append(np.array(inert.inertia))
         arr = {k: np.array(v) for k, v in arrays.items()}
-        arr["armature"] = np.zeros(n) if armature is None else np.asarray(armature, float)
-        if arr["armature"].shape != (n,):
-            raise URDFError(f"{path}: armature must have {n} values, got {armature!r}")
+        if armature is None:
+            arr["armature"] = np.zeros(n)
+        else:
+            arr["armature"] = check_real_array("armature", armature)
+            if arr["armature"].shape != (n,):
+                raise URDFError(f"{path}: armature must have {n} values, got {armature!r}")
+            if not np.all(np.isfinite(arr["armature"])) or np.any(arr["armature"] < 0):
+                raise URDFError(f"{path}: armature must be finite and >= 0, got {armature!r}")
         model.armature = arr["armature"].copy()  # keep the reference model consistent
         names = [model.names[j] for j in range(1, model.njoints)]
-        robot = cls(arr, gravity, names, name=str(path))
+        _check_mass_matrix(path, pin, model, names)
+        robot = cls(arr, g, names, name=str(path))
         robot._pin_model = model
         return robot
 
