@@ -14,8 +14,9 @@ Subcommands so far:
 ``fosmc compare [--scenario 1|2] [--out DIR] [--horizon T] [--dt DT] [--control-dt DT]``
     Run every registered controller on the same case; write and print the table.
 
-``fosmc reproduce [--out DIR] [--quick] [--quiet] [--format png|svg|pdf]``
-    Every figure and table of Sections 5-6 of the paper, with a report.
+``fosmc reproduce [--out DIR] [--quick] [--quiet] [--format png|svg|pdf] [--fair-data DIR]``
+    Every figure and table of Sections 5-6 of the paper, with a report and a
+    verdict on each claim at equal budgets, checked for robustness.
 
 ``fosmc sweep CONFIG.toml [--out DIR] [--scheduler local|tcp://HOST:PORT] [--workers N]
 [--save-traces] [--quiet]``
@@ -40,6 +41,7 @@ Errors are reported on one line, with a non-zero exit status and no traceback.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -172,12 +174,13 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
     _writable(args.out)
     st = ReproduceSettings.quick(args.format) if args.quick else ReproduceSettings(fmt=args.format)
-    n_tasks = 3 + 4 + len(st.sweep_magnitudes) + 1
+    if args.fair_data is not None:
+        st = dataclasses.replace(st, fair_dir=args.fair_data)
     bar = None
     if not args.quiet:
         from tqdm import tqdm
 
-        bar = tqdm(total=n_tasks, desc="fosmc reproduce", unit="run", file=sys.stderr)
+        bar = tqdm(desc="fosmc reproduce", unit="run", file=sys.stderr)
 
     def progress(label: str) -> None:
         if bar is not None:
@@ -190,8 +193,10 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
         if bar is not None:
             bar.close()
     print(f"wrote {len(result['files'])} files into {args.out}/ (report.md, report.html)")
-    for claim, _rule, measured, verdict in result["verdicts"]:
-        print(f"- {verdict:>17}: {claim} [{measured}]")
+    for v in result["verdicts"]:
+        print(f"- {v.verdict}: {v.claim}")
+        print(f"    {v.measured}")
+        print(f"    robustness: {v.robustness_summary()}")
     return 0
 
 
@@ -336,6 +341,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quick", action="store_true", help="short horizon, coarse step (for CI)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--format", choices=("png", "svg", "pdf"), default="png", help="figures")
+    r.add_argument("--fair-data", metavar="DIR", help="fair_case1.json and fair_case2.json "
+                   "from `fosmc tune --fair` (default: the shipped data)")  # fmt: skip
     r.set_defaults(func=_cmd_reproduce)
     w = sub.add_parser("sweep", help="a sweep or Monte Carlo study from a TOML file")
     w.add_argument("config", help="the TOML description")

@@ -81,7 +81,7 @@ def test_build_controller_maps_the_tied_and_scaled_gains():
     # the enqueued first trial is .paper(), mapped back exactly (inside the box)
     p = fair.paper_params("ATDENTSM")
     back = fair.build_controller("ATDENTSM", p)
-    np.testing.assert_allclose(back.mbar, control.ATDENTSM.paper().mbar)
+    np.testing.assert_allclose(back.mbar, fair.start_controller("ATDENTSM").mbar)
     assert fair.build_controller("AFoFxNTSM", fair.paper_params("AFoFxNTSM")) == (
         control.AFoFxNTSM.paper()
     )
@@ -109,5 +109,5 @@ def test_a_tiny_study_is_seeded_and_starts_at_the_paper_gains():
     assert len(a) == 6
     assert [r["params"] for r in a] == [r["params"] for r in b]
     assert a[0]["params"] == fair.paper_params("ATDENTSM")
-    direct = fair.evaluate(control.ATDENTSM.paper(), 2, horizon=1.5, t_w=0.5)
+    direct = fair.evaluate(fair.start_controller("ATDENTSM"), 2, horizon=1.5, t_w=0.5)
     assert a[0]["metrics"]["rms_steady"] == direct["rms_steady"]

@@ -165,13 +165,39 @@ class FairSettings:
             raise ValueError(f"t_w must be below the horizon {self.horizon:g}, got {self.t_w!r}")
 
 
+# The starting point of the ATDENTSM search: the gains of the earlier RMS-only search
+# (tools/tune_atdentsm.py, 2026-12-13), frozen here so that the fair search does not
+# depend on what ATDENTSM.paper() returns later.
+ATDENTSM_START: dict[str, Any] = {
+    "beta": 100.2,
+    "rho": 1.458,
+    "gamma": 1.617e5,
+    "epsilon": 4.68e-3,
+    "phi": 0.0595,
+    "mbar": (3.365, 8.068, 0.6986),
+}
+
+
+def start_controller(name: str) -> control.Controller:
+    """The gains each study starts from: ``.paper()``, or :data:`ATDENTSM_START` for ATDENTSM.
+
+    Parameters
+    ----------
+    name : str
+        A controller of :data:`SPACES`.
+    """
+    if name == "ATDENTSM":
+        return control.ATDENTSM(**ATDENTSM_START)
+    return control.get(name).paper()
+
+
 def _diag_m0() -> np.ndarray:
     sc = scenarios.paper_case(2, 1.0)
     return np.diag(robots.Puma560().mass_matrix(sc.q0))
 
 
 def build_controller(name: str, params: dict[str, float]) -> control.Controller:
-    """The controller ``name`` at ``.paper()`` gains with the searched ``params`` applied.
+    """The controller ``name`` at its start gains with the searched ``params`` applied.
 
     Parameters
     ----------
@@ -196,16 +222,22 @@ def build_controller(name: str, params: dict[str, float]) -> control.Controller:
         gam = g.pop("gamma")
         g |= {"gamma1": gam, "gamma2": gam, "gamma3": gam}
     if name == "ATDENTSM" and any(k in g for k in ("m1", "m2", "m3")):
-        base = control.ATDENTSM.paper()
+        base = start_controller(name)
         d = _diag_m0()
         m = [g.pop(f"m{j + 1}", base.mbar[j] / d[j]) for j in range(3)]
         g["mbar"] = tuple(float(v * d[j]) for j, v in enumerate(m))
-    return control.get(name).paper().replace(**g)
+    return start_controller(name).replace(**g)
 
 
 def paper_params(name: str) -> dict[str, float]:
-    """The searched gains of ``.paper()`` (the first, enqueued trial of each study)."""
-    c = control.get(name).paper()
+    """The searched gains of :func:`start_controller` (the first, enqueued trial of a study).
+
+    Parameters
+    ----------
+    name : str
+        A controller of :data:`SPACES`.
+    """
+    c = start_controller(name)
     out = {}
     for k in SPACES[name]:
         if k == "gamma" and name == "AFoFxNTSM":
@@ -308,8 +340,14 @@ def run_study(
 
     def objective(trial):
         params = {k: trial.suggest_float(k, p.lo, p.hi, log=p.log) for k, p in space.items()}
-        m = evaluate(build_controller(name, params), case, horizon=settings.horizon,
-                     dt=settings.dt, control_dt=settings.control_dt, t_w=settings.t_w)  # fmt: skip
+        m = evaluate(
+            build_controller(name, params),
+            case,
+            horizon=settings.horizon,
+            dt=settings.dt,
+            control_dt=settings.control_dt,
+            t_w=settings.t_w,
+        )
         records.append({"trial": trial.number, "params": params, "metrics": m})
         if progress is not None:
             progress(len(records), total)
@@ -411,8 +449,12 @@ def front_shift(early: list[dict], late: list[dict]) -> dict[str, float]:
     fa, fb = a[pareto_mask(a)], b[pareto_mask(b)]
     hva, hvb = hypervolume(fa, ref), hypervolume(fb, ref)
     eps = max(float(np.min(np.max(fa - y, axis=1))) for y in fb)
-    return {"hv_early": hva, "hv_late": hvb, "relative": (hvb - hva) / hvb if hvb > 0 else 0.0,
-            "epsilon": max(eps, 0.0)}  # fmt: skip
+    return {
+        "hv_early": hva,
+        "hv_late": hvb,
+        "relative": (hvb - hva) / hvb if hvb > 0 else 0.0,
+        "epsilon": max(eps, 0.0),
+    }
 
 
 def front(records: list[dict]) -> list[dict]:
@@ -442,9 +484,13 @@ def within_budget(records: list[dict], peak: float, chat: float, tol: float) -> 
     tol : float
         Relative slack on the budget, e.g. 0.1 for 10 %.
     """
-    ok = [r for r in records if r["metrics"].get("status") == "ok"
-          and r["metrics"]["peak_tau_steady"] <= peak * (1 + tol)
-          and r["metrics"]["chattering_steady"] <= chat * (1 + tol)]  # fmt: skip
+    ok = [
+        r
+        for r in records
+        if r["metrics"].get("status") == "ok"
+        and r["metrics"]["peak_tau_steady"] <= peak * (1 + tol)
+        and r["metrics"]["chattering_steady"] <= chat * (1 + tol)
+    ]
     return min(ok, key=lambda r: r["metrics"]["rms_steady"]) if ok else None
 
 
@@ -461,8 +507,9 @@ def nearest_to(records: list[dict], rms_target: tuple[float, ...]) -> list[dict]
     ok = [r for r in records if r["metrics"].get("status") == "ok"]
 
     def dist(r):
-        return max(abs(math.log(r["metrics"][f"rms{j + 1}_whole"] / t))
-                   for j, t in enumerate(rms_target))  # fmt: skip
+        return max(
+            abs(math.log(r["metrics"][f"rms{j + 1}_whole"] / t)) for j, t in enumerate(rms_target)
+        )
 
     return sorted(ok, key=dist)
 
@@ -482,16 +529,14 @@ def _study_job(args: tuple) -> tuple[str, int, list[dict], float]:
 
 
 def _slim(r: dict) -> dict:
-    keep = ("status", *metrics.OBJECTIVES, "rms_whole", "rms1_whole", "rms2_whole", "rms3_whole",
-            "rms_startup", "peak_tau_startup", "peak_tau_whole", "chattering_whole",
-            "chattering_startup", "settling", "rms1_steady", "rms2_steady", "rms3_steady",
-            "l_hat_final")  # fmt: skip
-    return {"trial": r["trial"], "params": r["params"],
-            "metrics": {k: r["metrics"][k] for k in keep if k in r["metrics"]}}  # fmt: skip
+    """A trial record without the divergence message (every metric in every window is kept)."""
+    m = {k: v for k, v in r["metrics"].items() if k != "reason"}
+    return {"trial": r["trial"], "params": r["params"], "metrics": m}
 
 
-def summarize_case(case: int, studies: dict[str, list[dict]], settings: FairSettings,
-                   budget_tol: float = 0.1) -> dict:  # fmt: skip
+def summarize_case(
+    case: int, studies: dict[str, list[dict]], settings: FairSettings, budget_tol: float = 0.1
+) -> dict:
     """The data of one case: fronts after N and 2 N trials, convergence, chosen gains.
 
     Parameters
@@ -517,8 +562,15 @@ def summarize_case(case: int, studies: dict[str, list[dict]], settings: FairSett
         with a published RMS row, the five trials nearest to it).
     """
     n = settings.trials
-    out: dict[str, Any] = {"case": case, "fronts": {}, "fronts_n": {}, "convergence": {},
-                           "chosen": {}, "paper": {}, "nearest_paper_rms": {}}  # fmt: skip
+    out: dict[str, Any] = {
+        "case": case,
+        "fronts": {},
+        "fronts_n": {},
+        "convergence": {},
+        "chosen": {},
+        "paper": {},
+        "nearest_paper_rms": {},
+    }
     proposed_paper = studies[PROPOSED[case]][0]["metrics"]
     budget = {
         "peak_tau_steady": proposed_paper["peak_tau_steady"],
@@ -531,12 +583,14 @@ def summarize_case(case: int, studies: dict[str, list[dict]], settings: FairSett
         out["fronts"][name] = [_slim(r) for r in late]
         out["fronts_n"][name] = [_slim(r) for r in early]
         out["convergence"][name] = front_shift(recs[:n], recs)
-        pick = within_budget(late, budget["peak_tau_steady"], budget["chattering_steady"],
-                             budget_tol)  # fmt: skip
+        pick = within_budget(
+            late, budget["peak_tau_steady"], budget["chattering_steady"], budget_tol
+        )
         out["chosen"][name] = None if pick is None else _slim(pick)
         out["paper"][name] = _slim(recs[0])
         out["n_diverged"] = out.get("n_diverged", {}) | {
-            name: sum(r["metrics"].get("status") != "ok" for r in recs)}  # fmt: skip
+            name: sum(r["metrics"].get("status") != "ok" for r in recs)
+        }
         if case == 2 and name in PAPER_RMS:
             out["nearest_paper_rms"][name] = [
                 _slim(r) for r in nearest_to(recs, PAPER_RMS[name])[:5]
@@ -594,20 +648,23 @@ def tune_fair(
         studies = {name: recs for name, cc, recs, _ in results if cc == c}
         data = summarize_case(c, studies, st)
         data["provenance"] = {
-            "command": "fosmc " + " ".join(sys.argv[1:]) if sys.argv[0].endswith("fosmc")
+            "command": "fosmc " + " ".join(sys.argv[1:])
+            if sys.argv[0].endswith("fosmc")
             else "fosmc.experiments.fair.tune_fair",
             "settings": dataclasses.asdict(st),
             "sampler": f"optuna NSGAIISampler(population_size={st.population}), "
-                       "seed = settings.seed + 100 case + index of the controller in SPACES",
+            "seed = settings.seed + 100 case + index of the controller in SPACES",
             "budget_trials": {"N": st.trials, "2N": 2 * st.trials},
-            "spaces": {name: {k: dataclasses.asdict(p) for k, p in SPACES[name].items()}
-                       for name in CASES[c]},
+            "spaces": {
+                name: {k: dataclasses.asdict(p) for k, p in SPACES[name].items()}
+                for name in CASES[c]
+            },
             "date": datetime.date.today().isoformat(),
             "fosmc": __version__,
             "seconds": {name: round(s, 1) for name, cc, _, s in results if cc == c},
             "wall_seconds_all_cases": round(wall, 1),
             "workers": workers,
-        }  # fmt: skip
+        }
         path = out / f"fair_case{c}.json"
         atomic_write_text(path, json.dumps(data, indent=1, allow_nan=True) + "\n")
         written[c] = path

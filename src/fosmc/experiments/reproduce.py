@@ -1,14 +1,19 @@
-"""Reproduce Sections 5 and 6 of the paper: figures 2-12, the RMS table, a fixed-time check.
+"""Reproduce Sections 5 and 6 of the paper, and judge each of its claims fairly and robustly.
 
-Everything is computed by :func:`fosmc.simulate` with the settings recorded in
-:class:`ReproduceSettings`; the report states them, and the verdict on each of
-the paper's claims is derived from the numbers by the rule printed beside it.
+Everything is computed by :func:`fosmc.simulate`. The comparative claims are
+judged at equal budgets on the Pareto fronts of the fair search
+(:mod:`fosmc.experiments.fair`, shipped as data; ``fosmc tune --fair``
+regenerates it), each verdict is recomputed under the settings of
+:func:`fosmc.experiments.robustness.toggles`, and the readings of what the
+paper leaves unstated are tabled against its RMS numbers. ``OUT`` receives
+Figures 2-12, a Pareto figure per case, the fixed-time check,
+``verdicts.json``, ``pareto.csv``, ``readings.csv``, the tables, and
+``report.md`` / ``report.html`` rendered from the same data.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import html
 import json
 import math
 from collections.abc import Callable
@@ -16,14 +21,17 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import control, metrics, robots, scenarios, theory
-from ..sim import SimulationResult, simulate
-from ._io import atomic_savefig, atomic_write_text
+from .. import control, ideal_sliding, metrics, robots, scenarios, theory
+from ..sim import simulate
+from . import claims, claims_single, fair, readings, report
+from ._io import atomic_write_text
 from ._paper import PAPER_RMS
+from .adaptation import adaptation_report
+from .figures import FIGURES, paper_figures
+from .pareto_figure import pareto_figure
+from .robustness import Setting, run_summaries, toggles
 
-__all__ = ["PAPER_RMS", "ReproduceSettings", "reproduce"]
-
-SETTLE = 1e-2  # rad, threshold of the settling time in the tables
+__all__ = ["FIGURES", "PAPER_RMS", "ReproduceSettings", "reproduce"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -34,9 +42,12 @@ class ReproduceSettings:
     ----------
     horizon : float
         Simulated time of Figures 2-12, s (the paper does not state it; 20 s is
-        two periods of q_d).
+        two periods of q_d, and the fronts were searched at 20 s).
     dt, control_dt : float
         Plant step and control period, s.
+    t_w : float
+        End of the start-up window, s: metrics are reported over [0, t_w),
+        [t_w, T] and [0, T].
     sweep_magnitudes : tuple of float
         Initial error magnitudes of the fixed-time check, rad.
     sweep_horizon, sweep_dt : float
@@ -45,48 +56,56 @@ class ReproduceSettings:
         Settling threshold of the fixed-time check, for ‖s‖ and ‖ε‖.
     fmt : {"png", "svg", "pdf"}
         Figure format.
+    is_quick : bool
+        A short, coarse run for CI: the report says so in its title and verdicts.
+    fair_dir : str, optional
+        A folder with ``fair_case1.json`` and ``fair_case2.json`` from
+        ``fosmc tune --fair``; default the shipped data.
     """
 
     horizon: float = 20.0
     dt: float = 1e-4
     control_dt: float = 1e-3
+    t_w: float = metrics.T_W
     sweep_magnitudes: tuple[float, ...] = (1e-3, 1e-2, 1e-1, 1.0, 10.0)
     sweep_horizon: float = 3.0
     sweep_dt: float = 1e-5
     sweep_threshold: float = 1e-3
     fmt: str = "png"
+    is_quick: bool = False
+    fair_dir: str | None = None
 
     @classmethod
     def quick(cls, fmt: str = "png") -> ReproduceSettings:
         """A short, coarse run for CI (same structure, fewer steps)."""
-        return cls(horizon=4.0, dt=2e-4, control_dt=1e-3, sweep_horizon=1.5, sweep_dt=5e-5,
-                   fmt=fmt)  # fmt: skip
+        return cls(
+            horizon=4.0,
+            dt=2e-4,
+            control_dt=1e-3,
+            sweep_horizon=1.5,
+            sweep_dt=5e-5,
+            fmt=fmt,
+            is_quick=True,
+        )
 
     def __post_init__(self) -> None:
         if self.fmt not in ("png", "svg", "pdf"):
             raise ValueError(f"unknown format {self.fmt!r}; valid values are 'png', 'svg', 'pdf'")
+        if not 0 < self.t_w < self.horizon:
+            raise ValueError(f"t_w must lie in (0, horizon = {self.horizon:g}), got {self.t_w!r}")
+
+    def base(self) -> Setting:
+        """The base setting of the verdicts."""
+        return Setting(
+            f"base: control_dt {self.control_dt:g} s, SOE, first sample at t = h, "
+            f"{self.horizon:g} s, literal q(0)",
+            control_dt=self.control_dt,
+            horizon=self.horizon,
+        )
 
 
-# --- the runs ----------------------------------------------------------------------------
-def _runs(st: ReproduceSettings, tick: Callable[[str], None]) -> dict[str, SimulationResult]:
-    robot = robots.Puma560()
-    out = {}
-
-    def run(key, ctrl, case):
-        tick(key)
-        out[key] = simulate(robot, ctrl, scenarios.paper_case(case, st.horizon), dt=st.dt,
-                            control_dt=st.control_dt)  # fmt: skip
-
-    for a in (0.1, 0.5, 0.9):
-        run(f"alpha={a}", control.AFoFxNTSM.paper().replace(alpha=a), 2)
-    run("case1/FoFxNTSM", control.FoFxNTSM.paper(), 1)
-    run("case1/ATDENTSM", control.ATDENTSM.paper(), 1)
-    run("case2/AFoFxNTSM", control.AFoFxNTSM.paper(), 2)
-    run("case2/ATDENTSM", control.ATDENTSM.paper(), 2)
-    return out
-
-
-def _sweep(st: ReproduceSettings, tick: Callable[[str], None]) -> list[dict]:
+# --- the runs ------------------------------------------------------------------------------
+def _sweep(st: ReproduceSettings, tick, ctrl: control.FoFxNTSM, step: float) -> list[dict]:
     """FoFxNTSM on the nominal plant from ε(0) = -m (1, 1, 1), for each magnitude m."""
     robot = robots.Puma560()
     base = scenarios.paper_case(1, st.sweep_horizon)
@@ -95,16 +114,17 @@ def _sweep(st: ReproduceSettings, tick: Callable[[str], None]) -> list[dict]:
     for m in st.sweep_magnitudes:
         tick(f"fixed-time m={m:g}")
         sc = base.replace(q0=qd0 - m, name=f"nominal, |e0| = {m:g} rad per joint")
-        res = simulate(robot, control.FoFxNTSM.paper(), sc, dt=st.sweep_dt,
-                       control_dt=st.sweep_dt, q_bound=1e3, tau_bound=1e12)  # fmt: skip
+        res = simulate(robot, ctrl, sc, dt=step, control_dt=step, q_bound=1e3, tau_bound=1e12)
         ns = np.linalg.norm(res.s, axis=1)
         ne = np.linalg.norm(res.error, axis=1)
-        rows.append({
-            "m": m,
-            "t_s": _settle(res.time, ns, st.sweep_threshold),
-            "t_e": _settle(res.time, ne, st.sweep_threshold),
-            "peak_tau": float(np.max(np.abs(res.tau))),
-        })  # fmt: skip
+        rows.append(
+            {
+                "m": m,
+                "t_s": _settle(res.time, ns, st.sweep_threshold),
+                "t_e": _settle(res.time, ne, st.sweep_threshold),
+                "peak_tau": float(np.max(np.abs(res.tau))),
+            }
+        )
     return rows
 
 
@@ -118,176 +138,116 @@ def _settle(t: np.ndarray, x: np.ndarray, thr: float) -> float:
     return float(t[above[-1] + 1])
 
 
-# --- figures -----------------------------------------------------------------------------
-FIGURES = {
-    2: "Tracking errors of AFoFxNTSM in Case 2 at α = 0.1, 0.5 and 0.9",
-    3: "Case 1: position tracking, FoFxNTSM and ATDENTSM",
-    4: "Case 1: tracking errors",
-    5: "Case 1: control inputs",
-    6: "Case 1: sliding surfaces (each method's own s)",
-    7: "Case 2: position tracking, AFoFxNTSM and ATDENTSM",
-    8: "Case 2: tracking errors",
-    9: "Case 2: control inputs",
-    10: "Case 2: sliding surfaces (each method's own s)",
-    11: "Case 2: adaptive estimates l̂1..l̂3 of AFoFxNTSM, eq. (34)",
-    12: "Case 2: adaptive switching gains K̂1..K̂3 of ATDENTSM",
-}
-
-
-def _figures(runs, sweep, bounds, st, out: Path) -> dict[str, Path]:
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    from ..plots import overlay
-
-    paths = {}
-
-    def save(fig, name):
-        p = out / f"{name}.{st.fmt}"
-        atomic_savefig(fig, p, dpi=110)
-        plt.close(fig)
-        paths[name] = p
-
-    alpha = {k.replace("alpha=", "α = "): v for k, v in runs.items() if k.startswith("alpha=")}
-    save(overlay(alpha, "error", "error (rad)", f"Figure 2. {FIGURES[2]}", symlog=1e-4), "fig02")
-    for case, fig0, ours in ((1, 3, "FoFxNTSM"), (2, 7, "AFoFxNTSM")):
-        pair = {ours: runs[f"case{case}/{ours}"], "ATDENTSM": runs[f"case{case}/ATDENTSM"]}
-        spec = [
-            ("q", "q (rad)", {"reference": True}),
-            ("error", "error (rad)", {"symlog": 1e-4}),
-            ("tau", "torque (N m)", {"clip_percentile": 99}),
-            ("s", "s", {"clip_percentile": 99}),
-        ]
-        for k, (signal, label, kw) in enumerate(spec):
-            n = fig0 + k
-            save(overlay(pair, signal, label, f"Figure {n}. {FIGURES[n]}", **kw), f"fig{n:02d}")
-    save(overlay({"AFoFxNTSM": runs["case2/AFoFxNTSM"]}, "gains", "l̂",
-                 f"Figure 11. {FIGURES[11]}"), "fig11")  # fmt: skip
-    save(overlay({"ATDENTSM": runs["case2/ATDENTSM"]}, "gains", "K̂ (rad/s²)",
-                 f"Figure 12. {FIGURES[12]}"), "fig12")  # fmt: skip
-
-    fig, ax = plt.subplots(figsize=(7, 4), layout="constrained")
-    m = [r["m"] for r in sweep]
-    ax.loglog(m, [r["t_s"] for r in sweep], "o-", label=f"‖s‖ < {st.sweep_threshold:g}")
-    te = np.array([r["t_e"] for r in sweep])
-    ok = np.isfinite(te)
-    ax.loglog(np.array(m)[ok], te[ok], "s-", label=f"‖ε‖ < {st.sweep_threshold:g} rad")
-    if not ok.all():
-        ax.loglog(
-            np.array(m)[~ok],
-            np.full((~ok).sum(), st.sweep_horizon),
-            "^",
-            color="C1",
-            ms=9,
-            label=f"‖ε‖ not settled within the {st.sweep_horizon:g} s horizon",
-        )
-    ax.axhline(bounds.Ts1, color="k", ls="--", label=f"Ts1, eq. (31) = {bounds.Ts1:.3g} s")
-    ax.axhline(bounds.T2, color="gray", ls=":", label=f"T2, eq. (30) = {bounds.T2:.3g} s")
-    ax.axhline(bounds.Ts2, color="k", ls="-.", lw=0.8,
-               label=f"Ts2, eq. (46) as printed = {bounds.Ts2:.3g} s (AFoFxNTSM)")  # fmt: skip
-    ax.set_xlabel("initial error per joint |ε(0)| (rad)")
-    ax.set_ylabel("settling time (s)")
-    ax.set_title("Fixed-time check: FoFxNTSM, nominal plant")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    save(fig, "fixed_time")
-    return paths
-
-
-# --- tables and verdicts -----------------------------------------------------------------
-def _metric_row(name: str, res: SimulationResult) -> dict:
-    return {
-        "run": name,
-        "rms": [float(v) for v in metrics.rms(res)],
-        "settling": float(np.max(metrics.settling_time(res, SETTLE))),
-        "peak_tau": float(np.max(metrics.peak_torque(res))),
-        "chattering": float(np.mean(metrics.chattering(res))),
-        "effort": metrics.control_effort(res),
+def _run_set(data: dict[int, dict]) -> tuple[dict, dict, dict]:
+    """The runs every setting needs: paper gains, α, and the chosen pair of each claim."""
+    runs = {
+        "case2/AFoFxNTSM": (2, control.AFoFxNTSM.paper()),
+        "alpha=0.1": (2, control.AFoFxNTSM.paper().replace(alpha=0.1)),
+        "alpha=0.5": (2, control.AFoFxNTSM.paper().replace(alpha=0.5)),
+        "case1/FoFxNTSM": (1, control.FoFxNTSM.paper()),
     }
+    chosen, names = {}, {}
+    for spec in claims.COMPARATIVE:
+        budget = {k: claims._value(data[spec.case]["paper"][spec.a], k) for k in spec.constrained}
+        picks = {
+            side: claims.choose(data[spec.case]["fronts"][name], spec, budget)
+            for side, name in (("a", spec.a), ("b", spec.b))
+        }
+        chosen[spec.key] = picks
+        ctrls = claims.chosen_controllers(spec, picks)
+        names[spec.key] = {}
+        for side in ("a", "b"):
+            key = f"{spec.key}/{side}"
+            if ctrls[side] is not None:
+                runs[key] = (spec.case, ctrls[side])
+            names[spec.key][side] = key
+    return runs, chosen, names
 
 
-def _verdicts(rows: dict, runs, sweep, bounds) -> list[tuple[str, str, str, str]]:
-    """(claim, rule, measured, verdict) for each of the paper's claims."""
-    a, b = rows["case2/AFoFxNTSM"], rows["case2/ATDENTSM"]
-    out = []
-    ratio = b["chattering"] / a["chattering"]
-    v = "reproduced" if ratio >= 10 else ("partly reproduced" if ratio > 1 else "not reproduced")
-    out.append(("Chatter-free control inputs (smoother than ATDENTSM)",
-                "chattering index of ATDENTSM / AFoFxNTSM: >= 10 reproduced, > 1 partly",
-                f"{a['chattering']:.4g} against {b['chattering']:.4g} N m/s (ratio {ratio:.3g})",
-                v))  # fmt: skip
-    v = "reproduced" if a["settling"] < b["settling"] else "not reproduced"
-    out.append(("Faster convergence than ATDENTSM",
-                f"settling time to {SETTLE:g} rad (max over joints), AFoFxNTSM < ATDENTSM",
-                f"{a['settling']:.3g} s against {b['settling']:.3g} s", v))  # fmt: skip
-    lower = [x < y for x, y in zip(a["rms"], b["rms"], strict=True)]
-    v = "reproduced" if all(lower) else ("partly reproduced" if any(lower) else "not reproduced")
-    out.append(("Lower RMS tracking error than ATDENTSM",
-                "RMS per joint, AFoFxNTSM < ATDENTSM on all joints (partly: on some)",
-                "AFoFxNTSM " + ", ".join(f"{x:.4g}" for x in a["rms"]) + "; ATDENTSM "
-                + ", ".join(f"{x:.4g}" for x in b["rms"]) + " rad", v))  # fmt: skip
-    g = runs["case2/AFoFxNTSM"].gains
-    half = g[g.shape[0] // 2]
-    growth = float(np.max((g[-1] - half) / np.maximum(g[-1], 1e-300)))
-    v = "reproduced" if growth <= 0.05 else "not reproduced"
-    out.append(("No drift of the adaptive estimates",
-                "growth of l̂ over the second half of the run <= 5 % of its final value",
-                f"final l̂ = {', '.join(f'{x:.3g}' for x in g[-1])}; second-half growth "
-                f"{100 * growth:.2g} %", v))  # fmt: skip
-    alpha = {k: float(np.mean(metrics.rms(r))) for k, r in runs.items() if k.startswith("alpha")}
-    best = min(alpha, key=alpha.get)
-    others_track = all(
-        np.max(np.abs(runs[k].error[runs[k].time > runs[k].time[-1] / 2])) < 1e-2
-        for k in alpha if k != "alpha=0.9"
-    )  # fmt: skip
-    if best == "alpha=0.9" and not others_track:
-        v = "reproduced"
-    elif best == "alpha=0.9":
-        v = "partly reproduced"
-    else:
-        v = "not reproduced"
-    out.append(("α = 0.9 tracks best; α = 0.1 and 0.5 do not reach the trajectory",
-                "α = 0.9 has the lowest mean RMS (partly, if 0.1 and 0.5 still reach it: "
-                "max |ε| < 1e-2 rad over the second half)",
-                "; ".join(f"{k.replace('alpha=', 'α = ')}: {x:.4g}" for k, x in alpha.items())
-                + f" rad; α = 0.1 and 0.5 reach it: {others_track}", v))  # fmt: skip
-    ts = [r["t_s"] for r in sweep]
-    te = [r["t_e"] for r in sweep]
-    m = [r["m"] for r in sweep]
-    v = "reproduced" if max(ts) <= bounds.Ts1 else "not reproduced"
-    out.append(("Fixed-time reaching (Theorem 1): ‖s‖ reaches 0 before the bound whatever ε(0)",
-                f"reaching time of ‖s‖ < threshold <= Ts1 for |ε(0)| from {min(m):g} to "
-                f"{max(m):g} rad",
-                f"{min(ts):.3g}-{max(ts):.3g} s; T2 = {bounds.T2:.3g} s, "
-                f"Ts1 = {bounds.Ts1:.3g} s", v))  # fmt: skip
-    finite = [x for x in te if math.isfinite(x)]
-    bounded = len(finite) == len(te) and max(te) <= bounds.Ts1
-    v = "reproduced" if bounded else "not reproduced"
-    spread = (f"{min(finite):.3g}-{max(finite):.3g} s" if finite else "never") + (
-        ""
-        if len(finite) == len(te)
-        else f"; not within the horizon for {len(te) - len(finite)} of the magnitudes"
-    )
-    out.append(("Fixed-time convergence of the tracking error: ε settles before Ts1 whatever ε(0)",
-                f"settling time of ‖ε‖ < threshold <= Ts1 = {bounds.Ts1:.3g} s for every |ε(0)|",
-                spread, v))  # fmt: skip
-    return out
+def _dedupe(runs: dict) -> tuple[dict, dict]:
+    """Unique (case, controller) runs, and the map from each name to its unique run."""
+    unique, alias = {}, {}
+    for name, (case, ctrl) in runs.items():
+        for uname, (ucase, uctrl) in unique.items():
+            if ucase == case and uctrl == ctrl:
+                alias[name] = uname
+                break
+        else:
+            unique[name] = (case, ctrl)
+            alias[name] = name
+    return unique, alias
 
 
-# --- report ------------------------------------------------------------------------------
-def _md_table(header: list[str], rows: list[list[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(r) + " |" for r in rows]
+def _expand(sums: dict, alias: dict) -> dict:
+    return {name: sums[u] for name, u in alias.items() if u in sums}
+
+
+# --- the report ----------------------------------------------------------------------------
+def _fmt_list(xs) -> str:
+    return ", ".join(f"{x:.4g}" for x in xs)
+
+
+def _pareto_rows(data: dict[int, dict], chosen: dict) -> list[dict]:
+    rows = []
+    for case, d in data.items():
+        for name, recs in d["fronts"].items():
+            rows += [
+                {"case": case, "controller": name, "source": "front", **_flat(r)} for r in recs
+            ]
+        for name, rec in d["paper"].items():
+            rows.append({"case": case, "controller": name, "source": "start (paper)", **_flat(rec)})
+        for name, recs in d.get("nearest_paper_rms", {}).items():
+            rows += [
+                {
+                    "case": case,
+                    "controller": name,
+                    "source": "nearest to the paper's RMS",
+                    **_flat(r),
+                }
+                for r in recs[:1]
+            ]
+    for spec in claims.COMPARATIVE:
+        for side, name in (("a", spec.a), ("b", spec.b)):
+            rec = chosen[spec.key][side]
+            if rec is not None:
+                rows.append(
+                    {
+                        "case": spec.case,
+                        "controller": name,
+                        "source": f"chosen for {spec.key}",
+                        **_flat(rec),
+                    }
+                )
+    return rows
+
+
+def _flat(rec: dict) -> dict:
+    m = {k: v for k, v in rec["metrics"].items() if not isinstance(v, list | dict)}
+    return {"trial": rec["trial"], "gains": json.dumps(rec["params"], sort_keys=True), **m}
+
+
+def _csv(rows: list[dict]) -> str:
+    keys: list[str] = []
+    for r in rows:
+        keys += [k for k in r if k not in keys]
+
+    def cell(v):
+        s = repr(v) if isinstance(v, float) else str(v)
+        return '"' + s.replace('"', '""') + '"' if ("," in s or '"' in s) else s
+
+    lines = [",".join(keys)] + [",".join(cell(r.get(k, "")) for k in keys) for r in rows]
     return "\n".join(lines) + "\n"
 
 
-def _html_table(header: list[str], rows: list[list[str]]) -> str:
-    h = "".join(f"<th>{html.escape(c)}</th>" for c in header)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>"
-                   for r in rows)  # fmt: skip
-    return f"<table><thead><tr>{h}</tr></thead><tbody>{body}</tbody></table>\n"
+def _readings_csv(rows: list[dict]) -> str:
+    flat = []
+    for r in rows:
+        f = {k: r[k] for k in ("controller", "initial", "horizon", "control_dt", "window")}
+        f |= {f"rms{j + 1}": r["rms"][j] for j in range(3)}
+        f |= {f"paper{j + 1}": (r["paper"][j] if r["paper"] else "") for j in range(3)}
+        f |= {"distance": r["distance"], "status": r["status"]}
+        flat.append(f)
+    return _csv(flat)
 
 
 def reproduce(
@@ -295,7 +255,7 @@ def reproduce(
     settings: ReproduceSettings | None = None,
     progress: Callable[[str], None] | None = None,
 ) -> dict:
-    """Run everything, write figures, tables and ``report.md``/``report.html`` into ``out``.
+    """Run everything, write figures, tables, ``verdicts.json`` and the report into ``out``.
 
     Parameters
     ----------
@@ -309,125 +269,435 @@ def reproduce(
     Returns
     -------
     dict
-        The numbers of the report: ``rms`` rows, ``metrics``, ``sweep``,
-        ``bounds``, ``verdicts``, and the written ``files``.
+        ``verdicts`` (a list of :class:`fosmc.experiments.verdicts.Verdict`),
+        ``rms`` rows, ``metrics`` (base-setting metrics of every run),
+        ``readings``, ``sweep``, ``bounds``, and the written ``files``.
     """
     st = ReproduceSettings() if settings is None else settings
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     tick = progress or (lambda _label: None)
-    runs = _runs(st, tick)
-    sweep = _sweep(st, tick)
-    bounds = theory.settling_time_bound(control.FoFxNTSM.paper())
-    tick("figures and report")
-    figs = _figures(runs, sweep, bounds, st, out)
-    rows = {k: _metric_row(k, r) for k, r in runs.items()}
-    verdicts = _verdicts(rows, runs, sweep, bounds)
-
-    # RMS table, ours beside the paper's
-    rms_header = ["run", "ours q1", "ours q2", "ours q3", "paper q1", "paper q2", "paper q3"]
-    rms_rows = []
-    csv = ["run,ours_q1,ours_q2,ours_q3,paper_q1,paper_q2,paper_q3"]
-    for key in ("case2/AFoFxNTSM", "case2/ATDENTSM", "case1/FoFxNTSM", "case1/ATDENTSM"):
-        paper = PAPER_RMS.get(key.split("/")[1]) if key.startswith("case2") else None
-        ours = rows[key]["rms"]
-        rms_rows.append([key.replace("/", ", ").replace("case", "Case ")]
-                        + [f"{v:.4g}" for v in ours]
-                        + ([f"{v:.4g}" for v in paper] if paper else ["-", "-", "-"]))  # fmt: skip
-        csv.append(",".join([key, *(repr(v) for v in ours),
-                             *((repr(v) for v in paper) if paper else ("", "", ""))]))  # fmt: skip
-    atomic_write_text(out / "rms_table.csv", "\n".join(csv) + "\n")
-    window = f"whole run, [0, {st.horizon:g}] s"
-    rms_caption = (
-        f"RMS tracking error (rad), RMS_i = sqrt(mean(ε_i²)); horizon {st.horizon:g} s, "
-        f"window {window}, dt {st.dt:g} s, control_dt {st.control_dt:g} s."
-    )
-    rms_md = rms_caption + "\n\n" + _md_table(rms_header, rms_rows)
-    atomic_write_text(out / "rms_table.md", rms_md)
-
-    met_header = ["run", "RMS q1", "RMS q2", "RMS q3", f"settling to {SETTLE:g} rad (s)",
-                  "peak abs(τ) (N m)", "chattering (N m/s)", "effort (N² m² s)"]  # fmt: skip
-    met_rows = [[k, *(f"{v:.4g}" for v in r["rms"]), f"{r['settling']:.3g}",
-                 f"{r['peak_tau']:.4g}", f"{r['chattering']:.4g}", f"{r['effort']:.4g}"]
-                for k, r in rows.items()]  # fmt: skip
-    atomic_write_text(out / "metrics_table.md", _md_table(met_header, met_rows))
-    sw_header = ["initial error per joint (rad)", f"‖s‖ < {st.sweep_threshold:g} at (s)",
-                 f"‖ε‖ < {st.sweep_threshold:g} at (s)", "peak abs(τ) (N m)"]  # fmt: skip
-
-    def when(x: float) -> str:
-        return f"{x:.4g}" if math.isfinite(x) else f"not within {st.sweep_horizon:g} s"
-
-    sw_rows = [[f"{r['m']:g}", when(r["t_s"]), when(r["t_e"]), f"{r['peak_tau']:.4g}"]
-               for r in sweep]  # fmt: skip
-    atomic_write_text(out / "fixed_time_table.md", _md_table(sw_header, sw_rows))
-    v_header = ["claim", "rule", "measured", "verdict"]
-    v_rows = [list(v) for v in verdicts]
-
-    settings_txt = {
-        "settings": dataclasses.asdict(st),
-        "AFoFxNTSM": control.AFoFxNTSM.paper().gains_dict(),
-        "FoFxNTSM": control.FoFxNTSM.paper().gains_dict(),
-        "ATDENTSM": control.ATDENTSM.paper().gains_dict(),
-        "plant": "AKB PUMA 560, 3-DOF, wrist locked (fosmc.robots.Puma560)",
-        "bounds": bounds._asdict(),
+    fdir = None if st.fair_dir is None else Path(st.fair_dir)
+    data = {
+        c: fair.load_fair(c, None if fdir is None else fdir / f"fair_case{c}.json") for c in (1, 2)
     }
-    # The report, in Markdown and HTML, from the same blocks.
+
+    # 1. every run, in the base setting (kept for the figures) and under each toggle
+    runs, chosen, names = _run_set(data)
+    unique, alias = _dedupe(runs)
+    base = st.base()
+    fig_keys = [
+        "case2/AFoFxNTSM",
+        "alpha=0.1",
+        "alpha=0.5",
+        "case1/FoFxNTSM",
+        "rms_case2/b",
+        "rms_case1/b",
+    ]
+    base_u, kept = run_summaries(
+        unique,
+        base,
+        dt=st.dt,
+        t_w=st.t_w,
+        progress=tick,
+        keep=tuple(alias[k] for k in fig_keys if k in alias),
+    )
+    base_sums = _expand(base_u, alias)
+    rerun = {}
+    for setting in toggles(base):
+        sums, _ = run_summaries(unique, setting, dt=st.dt, t_w=st.t_w, progress=tick)
+        rerun[setting] = _expand(sums, alias)
+
+    # 2. the fixed-time check, its variants, and the ideal sliding motion
+    fofx = control.FoFxNTSM.paper()
+    sweeps = {f"base: step {st.sweep_dt:g} s": _sweep(st, tick, fofx, st.sweep_dt)}
+    sweeps["first sample: mean over [0, h]"] = _sweep(
+        st, tick, fofx.replace(first_sample="mean"), st.sweep_dt
+    )
+    sweeps[f"step {2 * st.sweep_dt:g} s"] = _sweep(st, tick, fofx, 2 * st.sweep_dt)
+    sweeps["Caputo kind (consistent surface)"] = _sweep(
+        st, tick, fofx.replace(fractional_kind="caputo"), st.sweep_dt
+    )
+    tick("ideal sliding motion")
+    ideal = ideal_sliding.fixed_time_study(
+        st.sweep_magnitudes,
+        horizon=max(10.0, st.sweep_horizon),
+        threshold=st.sweep_threshold / math.sqrt(3.0),
+    )
+    bounds = theory.settling_time_bound(fofx)
+
+    # 3. the readings of the unstated settings
+    atd = (unique.get(alias.get("rms_case2/b", ""), (2, control.ATDENTSM.paper())))[1]
+    rd = readings.readings_table(
+        {"AFoFxNTSM": control.AFoFxNTSM.paper(), "ATDENTSM": atd},
+        dt=st.dt,
+        horizons=(st.horizon / 2, st.horizon) if st.is_quick else readings.HORIZONS,
+        control_dts=(st.control_dt,) if st.is_quick else readings.CONTROL_DTS,
+        t_w=st.t_w,
+        progress=tick,
+    )
+
+    # 4. the verdicts
+    verdicts = []
+    for spec in claims.COMPARATIVE:
+        v, _ = claims.comparative_verdict(spec, data[spec.case], rerun, names[spec.key])
+        verdicts.append(v)
+    res2 = kept[alias["case2/AFoFxNTSM"]]
+    sc2 = scenarios.paper_case(2, st.horizon)
+    adapt = adaptation_report(res2, robots.Puma560(), sc2, control.AFoFxNTSM.paper().omega)
+    verdicts.append(claims_single.drift_verdict(base_sums, rerun, "case2/AFoFxNTSM", adapt))
+    alpha_names = {0.1: "alpha=0.1", 0.5: "alpha=0.5", 0.9: "case2/AFoFxNTSM"}
+    verdicts.append(claims_single.alpha_verdict(base_sums, rerun, alpha_names))
+    verdicts.append(claims_single.reaching_verdict(sweeps, bounds))
+    verdicts.append(claims_single.error_fixed_time_verdict(sweeps, list(ideal), bounds))
+    if st.is_quick:
+        for v in verdicts:
+            v.verdict = f"{v.verdict} (quick run)"
+            for r in v.robustness:
+                r["verdict"] = f"{r['verdict']} (quick run)"
+
+    # 5. figures
+    tick("figures and report")
+    fig_runs = {
+        "alpha=0.1": kept[alias["alpha=0.1"]],
+        "alpha=0.5": kept[alias["alpha=0.5"]],
+        "alpha=0.9": res2,
+        "case1/FoFxNTSM": kept[alias["case1/FoFxNTSM"]],
+        "case2/AFoFxNTSM": res2,
+    }
+    for case in (1, 2):
+        key = alias.get(f"rms_case{case}/b")
+        fig_runs[f"case{case}/ATDENTSM"] = (
+            kept[key]
+            if key in kept
+            else simulate(
+                robots.Puma560(),
+                control.ATDENTSM.paper(),
+                scenarios.paper_case(case, st.horizon),
+                dt=st.dt,
+                control_dt=st.control_dt,
+            )
+        )
+    figs = paper_figures(fig_runs, sweeps[next(iter(sweeps))], bounds, st, out)
+    for case in (1, 2):
+        d = data[case]
+        prop = fair.PROPOSED[case]
+        marks = [(f"{name} paper/start gains", d["paper"][name], "*") for name in d["paper"]]
+        spec = next(s for s in claims.COMPARATIVE if s.key == f"rms_case{case}")
+        marks += [
+            (f"{spec.a} chosen (RMS claim)", chosen[spec.key]["a"], "s"),
+            (f"{spec.b} chosen (RMS claim)", chosen[spec.key]["b"], "D"),
+        ]
+        near = d.get("nearest_paper_rms", {}).get("ATDENTSM")
+        if near:
+            marks.append(("ATDENTSM nearest to the paper's RMS row", near[0], "v"))
+        figs[f"pareto_case{case}"] = pareto_figure(
+            d,
+            out / f"pareto_case{case}.{st.fmt}",
+            marks,
+            f"Case {case}: Pareto fronts of the fair search ({prop} and its baselines), "
+            f"steady window [{st.t_w:g}, 20] s",
+        )
+
+    # 6. tables and machine-readable output
+    rms_header = [
+        "run",
+        "ours q1",
+        "ours q2",
+        "ours q3",
+        "paper q1",
+        "paper q2",
+        "paper q3",
+        "peak abs(τ), start-up / steady (N m)",
+    ]
+    rms_rows, rms_csv = [], []
+    table_runs = [
+        ("Case 2, AFoFxNTSM (paper gains)", "case2/AFoFxNTSM", "AFoFxNTSM"),
+        ("Case 2, ATDENTSM (fair, RMS claim)", "rms_case2/b", "ATDENTSM"),
+        ("Case 1, FoFxNTSM (paper gains)", "case1/FoFxNTSM", None),
+        ("Case 1, ATDENTSM (fair, RMS claim)", "rms_case1/b", None),
+    ]
+    for label, key, paper_key in table_runs:
+        m = base_sums.get(key)
+        if not m or m.get("status") != "ok":
+            continue
+        ours = [m[f"rms{j}_whole"] for j in (1, 2, 3)]
+        paper = PAPER_RMS.get(paper_key) if paper_key else None
+        rms_rows.append(
+            [
+                label,
+                *(f"{v:.4g}" for v in ours),
+                *((f"{v:.4g}" for v in paper) if paper else ("-", "-", "-")),
+                f"{m['peak_tau_startup']:.4g} / {m['peak_tau_steady']:.4g}",
+            ]
+        )
+        rms_csv.append(
+            {
+                "run": key,
+                **{f"ours_q{j + 1}": v for j, v in enumerate(ours)},
+                **{f"paper_q{j + 1}": (paper[j] if paper else "") for j in range(3)},
+            }
+        )
+    near = data[2].get("nearest_paper_rms", {}).get("ATDENTSM")
+    if near:
+        m = near[0]["metrics"]
+        rms_rows.append(
+            [
+                f"Case 2, ATDENTSM nearest to the paper's row (search trial "
+                f"{near[0]['trial']}, at {data[2]['provenance']['settings']['horizon']:g} s)",
+                *(f"{m[f'rms{j}_whole']:.4g}" for j in (1, 2, 3)),
+                *(f"{v:.4g}" for v in PAPER_RMS["ATDENTSM"]),
+                f"{m['peak_tau_startup']:.4g} / {m['peak_tau_steady']:.4g}",
+            ]
+        )
+    atomic_write_text(out / "rms_table.csv", _csv(rms_csv))
+    rms_caption = (
+        f"RMS tracking error (rad), RMS_i = sqrt(mean(ε_i²)) over the whole run "
+        f"[0, {st.horizon:g}] s; dt {st.dt:g} s, control_dt {st.control_dt:g} s, "
+        "literal q(0). Other readings below."
+    )
+    atomic_write_text(
+        out / "rms_table.md", rms_caption + "\n\n" + report.md_table(rms_header, rms_rows)
+    )
+
+    rd_header = [
+        "controller",
+        "initial state",
+        "horizon (s)",
+        "control_dt (s)",
+        "RMS window",
+        "RMS q1",
+        "RMS q2",
+        "RMS q3",
+        "max factor from the paper",
+    ]
+    rd_rows = [
+        [
+            r["controller"],
+            readings.INITIAL[r["initial"]],
+            f"{r['horizon']:g}",
+            f"{r['control_dt']:g}",
+            r["window"],
+            *(f"{v:.4g}" for v in r["rms"]),
+            f"{math.exp(r['distance']):.3g}x" if np.isfinite(r["distance"]) else "-",
+        ]
+        for r in rd
+    ]
+    atomic_write_text(out / "readings.csv", _readings_csv(rd))
+    closest = {name: readings.closest(rd, name) for name in ("AFoFxNTSM", "ATDENTSM")}
+    closest_txt = " ".join(
+        f"{name}: closest reading {readings.INITIAL[c['initial']]}, {c['horizon']:g} s, "
+        f"control_dt {c['control_dt']:g} s, RMS over the {c['window']} window: "
+        f"{_fmt_list(c['rms'])} rad against {_fmt_list(c['paper'])}, within a factor "
+        f"{math.exp(c['distance']):.3g} on every joint."
+        for name, c in closest.items()
+        if c
+    )
+
+    pareto_rows = _pareto_rows(data, chosen)
+    atomic_write_text(out / "pareto.csv", _csv(pareto_rows))
+    vjson = {
+        "quick": st.is_quick,
+        "settings": dataclasses.asdict(st),
+        "verdicts": [v.to_json() for v in verdicts],
+        "fair_search": {
+            c: data[c]["provenance"] | {"convergence": data[c]["convergence"]} for c in data
+        },
+    }
+    atomic_write_text(out / "verdicts.json", json.dumps(_clean(vjson), indent=1, allow_nan=False))
+
+    met_header = [
+        "run",
+        "RMS start-up",
+        "RMS steady",
+        "RMS whole",
+        "peak start-up (N m)",
+        "peak steady (N m)",
+        "chattering start-up",
+        "chattering steady (N m/s)",
+        "settling (s)",
+    ]
+    met_rows = [
+        [
+            k,
+            *(f"{m[f'rms_{w}']:.4g}" for w in ("startup", "steady", "whole")),
+            f"{m['peak_tau_startup']:.4g}",
+            f"{m['peak_tau_steady']:.4g}",
+            f"{m['chattering_startup']:.4g}",
+            f"{m['chattering_steady']:.4g}",
+            f"{m['settling']:.3g}",
+        ]
+        for k, m in base_sums.items()
+        if m.get("status") == "ok"
+    ]
+    atomic_write_text(out / "metrics_table.md", report.md_table(met_header, met_rows))
+    sw0 = sweeps[next(iter(sweeps))]
+    sw_header = [
+        "initial error per joint (rad)",
+        f"‖s‖ < {st.sweep_threshold:g} at (s)",
+        f"‖ε‖ < {st.sweep_threshold:g} at (s)",
+        "ideal motion (12), ε settles at (s)",
+        "ideal, δ3 = 0 (s)",
+        "peak abs(τ) (N m)",
+    ]
+
+    def when(x: float, horizon: float) -> str:
+        return f"{x:.4g}" if math.isfinite(x) else f"not within {horizon:g} s"
+
+    sw_rows = [
+        [
+            f"{r['m']:g}",
+            when(r["t_s"], st.sweep_horizon),
+            when(r["t_e"], st.sweep_horizon),
+            when(i.t_paper, 10.0),
+            when(i.t_ablation, 10.0),
+            f"{r['peak_tau']:.4g}",
+        ]
+        for r, i in zip(sw0, ideal, strict=True)
+    ]
+    atomic_write_text(out / "fixed_time_table.md", report.md_table(sw_header, sw_rows))
+
+    v_header = ["claim", "rule", "measured", "verdict", "robustness"]
+    v_rows = [[v.claim, v.rule, v.measured, v.verdict, v.robustness_summary()] for v in verdicts]
+    rob_header = ["claim", "setting", "verdict", "measured"]
+    rob_rows = [
+        [v.key, r["setting"], r["verdict"], r["measured"]] for v in verdicts for r in v.robustness
+    ]
+    conv_rows = [
+        [
+            f"Case {c}",
+            name,
+            f"{s['relative']:.3g}",
+            f"{s['epsilon']:.3g}",
+            "yes" if s["relative"] <= data[c]["provenance"]["settings"]["tolerance"] else "no",
+        ]
+        for c in data
+        for name, s in data[c]["convergence"].items()
+    ]
+    quick_note = " (QUICK RUN: short horizon, coarse step; not the verdicts of the full run)"
+    title = "fosmc reproduction of Ahmed, Azar & Tounsi (Entropy 2022), Sections 5-6" + (
+        quick_note if st.is_quick else ""
+    )
+    prov = data[2]["provenance"]
     blocks: list[tuple] = [
-        ("h1", "fosmc reproduction of Ahmed, Azar & Tounsi (Entropy 2022), Sections 5-6"),
-        ("p", "Every number below comes from fosmc.simulate with the settings listed at the end."
-              " The paper does not state its horizon, step or RMS window; ours are "
-              f"{st.horizon:g} s, dt {st.dt:g} s, control_dt {st.control_dt:g} s, whole-run RMS."),
+        ("h1", title),
+        (
+            "p",
+            "Every number below comes from fosmc.simulate. Comparative claims are judged at "
+            "equal budgets on Pareto fronts from a fair search: every controller searched "
+            f"with NSGA-II, {prov['budget_trials']['2N']} trials each, the same objectives "
+            f"(steady RMS, steady peak torque, steady chattering over [{st.t_w:g}, T] s) "
+            f"(`{prov['command']}`, seed {prov['settings']['seed']}, {prov['date']}). "
+            f"Windows: start-up [0, {st.t_w:g}) s, steady [{st.t_w:g}, T] s.",
+        ),
         ("h2", "The paper's claims"),
         ("table", v_header, v_rows),
+        ("h2", "Robustness of each verdict"),
+        (
+            "p",
+            "Each verdict recomputed with one choice changed: the budget (every budget of "
+            "the fronts), the search budget (N instead of 2N trials), the control period, "
+            "the fractional method, the first-sample treatment of ε(0) t^-α / Γ(1-α), the "
+            "horizon, the initial state and the RMS window.",
+        ),
+        ("table", rob_header, rob_rows),
+        ("h2", "Convergence of the fair search"),
+        (
+            "p",
+            "Relative growth of the front's hypervolume (log10 objective space) from N to 2N "
+            "trials, and the additive ε-indicator (decades) by which the 2N front improves "
+            f"on the N front; converged if the growth is <= "
+            f"{prov['settings']['tolerance']:.0%}.",
+        ),
+        (
+            "table",
+            ["case", "controller", "hypervolume growth", "ε (decades)", "converged"],
+            conv_rows,
+        ),
         ("h2", "RMS tracking error, ours beside the paper's"),
         ("p", rms_caption),
         ("table", rms_header, rms_rows),
-        ("h2", "All metrics"),
+        ("h2", "Readings of what the paper does not state"),
+        (
+            "p",
+            "Fixed gains (AFoFxNTSM: the paper's; ATDENTSM: the fair choice), never tuned "
+            "toward the paper. " + closest_txt,
+        ),
+        ("table", rd_header, rd_rows),
+        ("h2", "All metrics (base setting)"),
         ("table", met_header, met_rows),
         ("h2", "Figures"),
-    ]  # fmt: skip
+    ]
+    for case in (1, 2):
+        blocks.append(
+            (
+                "fig",
+                figs[f"pareto_case{case}"].name,
+                f"Case {case}: the Pareto fronts (steady RMS against steady peak torque "
+                "and against steady chattering)",
+            )
+        )
     for name, path in figs.items():
-        if name == "fixed_time":
-            continue
-        num = int(name[3:])
-        blocks.append(("fig", path.name, f"Figure {num}. {FIGURES[num]}"))
+        if name.startswith("fig"):
+            num = int(name[3:])
+            blocks.append(("fig", path.name, f"Figure {num}. {FIGURES[num]}"))
     blocks += [
         ("h2", "Fixed-time check (not in the paper)"),
-        ("p", "FoFxNTSM on the nominal plant from ε(0) = -m (1, 1, 1), for m over four decades; "
-              f"step {st.sweep_dt:g} s for plant and controller, horizon {st.sweep_horizon:g} s. "
-              f"Bounds: T1 = {bounds.T1:.4g} s (18), T2 = {bounds.T2:.4g} s (30), "
-              f"Ts1 = {bounds.Ts1:.4g} s (31), T3 = {bounds.T3:.4g} s (45, Ξ/V3 = 0), "
-              f"Ts2 = {bounds.Ts2:.4g} s (46, as printed)."),
+        (
+            "p",
+            "FoFxNTSM on the nominal plant from ε(0) = -m (1, 1, 1), for m over four decades; "
+            f"step {st.sweep_dt:g} s for plant and controller, horizon {st.sweep_horizon:g} s. "
+            "Beside it, the ideal sliding motion s ≡ 0 of eq. (12) solved by an independent "
+            "full-memory method (fosmc.ideal_sliding, per joint, threshold "
+            f"{st.sweep_threshold:g}/√3), with the paper's δ3 and with δ3 = 0. "
+            f"Bounds: T1 = {bounds.T1:.4g} s (18), T2 = {bounds.T2:.4g} s (30), "
+            f"Ts1 = {bounds.Ts1:.4g} s (31), Ts2 = {bounds.Ts2:.4g} s (46, as printed).",
+        ),
         ("table", sw_header, sw_rows),
         ("fig", figs["fixed_time"].name, "Settling times against the bounds"),
         ("h2", "Settings"),
-        ("pre", json.dumps(settings_txt, indent=2, default=str)),
-    ]  # fmt: skip
-    md, ht = [], ["<!doctype html><html><head><meta charset='utf-8'><title>fosmc reproduction"
-                  "</title><style>body{font-family:sans-serif;max-width:60em;margin:auto}"
-                  "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:2px 6px}"
-                  "img{max-width:100%}</style></head><body>"]  # fmt: skip
-    for b in blocks:
-        kind = b[0]
-        if kind in ("h1", "h2"):
-            md.append(("# " if kind == "h1" else "## ") + b[1] + "\n")
-            ht.append(f"<{kind}>{html.escape(b[1])}</{kind}>")
-        elif kind == "p":
-            md.append(b[1] + "\n")
-            ht.append(f"<p>{html.escape(b[1])}</p>")
-        elif kind == "table":
-            md.append(_md_table(b[1], b[2]))
-            ht.append(_html_table(b[1], b[2]))
-        elif kind == "fig":
-            md.append(f"![{b[2]}]({b[1]})\n\n*{b[2]}*\n")
-            ht.append(f"<figure><img src='{html.escape(b[1])}' alt='{html.escape(b[2])}'>"
-                      f"<figcaption>{html.escape(b[2])}</figcaption></figure>")  # fmt: skip
-        elif kind == "pre":
-            md.append("```json\n" + b[1] + "\n```\n")
-            ht.append(f"<pre>{html.escape(b[1])}</pre>")
-    ht.append("</body></html>")
-    atomic_write_text(out / "report.md", "\n".join(md))
-    atomic_write_text(out / "report.html", "\n".join(ht))
+        (
+            "pre",
+            json.dumps(
+                {
+                    "settings": dataclasses.asdict(st),
+                    "AFoFxNTSM": control.AFoFxNTSM.paper().gains_dict(),
+                    "FoFxNTSM": control.FoFxNTSM.paper().gains_dict(),
+                    "plant": "AKB PUMA 560, 3-DOF, wrist locked (fosmc.robots.Puma560)",
+                    "bounds": bounds._asdict(),
+                },
+                indent=2,
+                default=str,
+            ),
+        ),
+    ]
+    atomic_write_text(out / "report.md", report.render_markdown(blocks))
+    atomic_write_text(out / "report.html", report.render_html(blocks, title))
     files = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
-    return {"rms": rms_rows, "metrics": rows, "sweep": sweep, "bounds": bounds._asdict(),
-            "verdicts": verdicts, "files": files}  # fmt: skip
+    return {
+        "verdicts": verdicts,
+        "rms": rms_rows,
+        "metrics": base_sums,
+        "readings": rd,
+        "sweep": sw0,
+        "sweeps": sweeps,
+        "ideal": ideal,
+        "bounds": bounds._asdict(),
+        "files": files,
+        "chosen": chosen,
+    }
+
+
+def _clean(o):
+    """JSON-ready: non-finite floats become None, tuples lists, other objects strings."""
+    if isinstance(o, dict):
+        return {str(k): _clean(v) for k, v in o.items()}
+    if isinstance(o, list | tuple):
+        return [_clean(v) for v in o]
+    if isinstance(o, bool) or o is None or isinstance(o, str | int):
+        return o
+    if isinstance(o, float | np.floating):
+        return float(o) if math.isfinite(o) else None
+    if isinstance(o, np.ndarray):
+        return _clean(o.tolist())
+    return str(o)

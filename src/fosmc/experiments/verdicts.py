@@ -139,8 +139,9 @@ def compare_fronts(
             b_wins += 1
         else:
             ties += 1
-        rows.append({"budget": [float(v) for v in bud], "best_a": ra, "best_b": rb,
-                     "ratio": float(ratio)})  # fmt: skip
+        rows.append(
+            {"budget": [float(v) for v in bud], "best_a": ra, "best_b": rb, "ratio": float(ratio)}
+        )
     n = len(rows)
     if n == 0:
         outcome = "no overlap"
@@ -153,9 +154,15 @@ def compare_fronts(
     else:
         outcome = "tie"
     return FrontComparison(
-        outcome, n, a_wins, b_wins, ties,
-        float(min(ratios)) if ratios else np.nan, float(max(ratios)) if ratios else np.nan, rows,
-    )  # fmt: skip
+        outcome,
+        n,
+        a_wins,
+        b_wins,
+        ties,
+        float(min(ratios)) if ratios else np.nan,
+        float(max(ratios)) if ratios else np.nan,
+        rows,
+    )
 
 
 def claim_from_outcome(outcome: str) -> str:
@@ -166,8 +173,13 @@ def claim_from_outcome(outcome: str) -> str:
     outcome : str
         :attr:`FrontComparison.outcome`.
     """
-    return {"a": REPRODUCED, "b": NOT, "depends": DEPENDS, "tie": NOT,
-            "no overlap": "not decidable (no shared budget)"}[outcome]  # fmt: skip
+    return {
+        "a": REPRODUCED,
+        "b": NOT,
+        "depends": DEPENDS,
+        "tie": NOT,
+        "no overlap": "not decidable (no shared budget)",
+    }[outcome]
 
 
 def pairwise(a: float, b: float, tie: float = 0.0) -> str:
@@ -219,18 +231,28 @@ class Verdict:
         return all(r["verdict"] == self.verdict for r in self.robustness)
 
     def robustness_summary(self) -> str:
-        """"robust (n settings)", or "depends on X: …" naming the settings that flip it."""
+        """ "robust (n settings)", or "depends on X: …" naming the settings that flip it."""
         if not self.robustness:
             return "not checked"
         if self.robust:
             return f"robust ({len(self.robustness)} settings)"
-        flips = [f"{r['setting']}: {r['verdict']} ({r['measured']})" for r in self.robustness
-                 if r["verdict"] != self.verdict]  # fmt: skip
+        flips = [
+            f"{r['setting']}: {r['verdict']} ({r['measured']})"
+            for r in self.robustness
+            if r["verdict"] != self.verdict
+        ]
         return "depends on " + "; ".join(flips)
 
     def to_json(self) -> dict:
         """A JSON-ready dict (the entries of ``verdicts.json``)."""
-        return {"key": self.key, "claim": self.claim, "rule": self.rule,
-                "measured": self.measured, "values": self.values, "verdict": self.verdict,
-                "robust": self.robust, "robustness": self.robustness,
-                "robustness_summary": self.robustness_summary()}  # fmt: skip
+        return {
+            "key": self.key,
+            "claim": self.claim,
+            "rule": self.rule,
+            "measured": self.measured,
+            "values": self.values,
+            "verdict": self.verdict,
+            "robust": self.robust,
+            "robustness": self.robustness,
+            "robustness_summary": self.robustness_summary(),
+        }
