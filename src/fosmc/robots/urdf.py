@@ -266,6 +266,16 @@ class URDFRobot(RecursiveModel):
         A label (the file).
     viscous, coulomb : array_like, optional
         Joint friction, see :class:`Manipulator`.
+
+    Raises
+    ------
+    ValueError
+        If an array is missing, of the wrong shape or not finite, there is
+        no joint, a parent index is not that of an earlier joint (or -1), a
+        mass or armature is negative, ``joint_names`` does not name every
+        joint, or ``gravity`` is not 3 finite values.
+    TypeError
+        If an array does not hold real numbers.
     """
 
     def __init__(self, arrays: Mapping[str, np.ndarray], gravity: Sequence[float],
