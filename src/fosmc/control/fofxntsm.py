@@ -10,6 +10,7 @@ import numpy as np
 from .._validation import check_choice
 from ..fractional import StreamingOperator
 from ..fractional._kernels import is_plain_soe
+from ..fractional._plans import FIRST_SAMPLES
 from ._fosmc_law import GAINS, fosmc_law, fosmc_law_soe
 from .base import Controller, ControllerKernel, register
 
@@ -54,7 +55,7 @@ class FoFxNTSM(Controller):
         ``"rl"`` (default): Riemann–Liouville, the paper's Definition 1. The
         surface term of (9) is the RL integral I^(1-α) ε and the law uses its
         derivative, the RL D^α ε. With ε(0) != 0 that contains
-        ε(0) t^-α / Γ(1-α), a large torque as t -> 0.
+        ε(0) t^-α / Γ(1-α), a large torque as t -> 0 (see ``first_sample``).
 
         ``"caputo"``: our option, not the paper's. The law's D^α ε and
         D^α1 sign(s) are Caputo derivatives, and the surface integrates the
@@ -72,6 +73,16 @@ class FoFxNTSM(Controller):
         term is the Caputo D^α ε differs from the RL one by
         -δ3 ε(0) t^(1-α) / Γ(2-α) + const, so every consistent Caputo surface
         does this. Use ``"rl"`` to track.
+    first_sample : {"point", "mean"}
+        First sample of the RL term ε(0) t^-α / Γ(1-α) of D^α ε, infinite at
+        t = 0 (see :class:`fosmc.fractional.StreamingOperator`): ``"point"``
+        (default), its value at t = control_dt, or ``"mean"``, its mean over
+        the first control period, 1 / (1 - α) times larger. The mean is the
+        increment of the surface's δ3 I^(1-α) ε(0) over that period divided
+        by the period: the first tick then cancels the surface's first step
+        (for ε near ε(0) over it). Only the first tick's torque changes.
+        ``"mean"`` needs ``fractional_kind="rl"`` and
+        ``fractional_method="soe"``; D^α1 sign(s) always uses the point value.
     tol : float
         SOE kernel tolerance, in (0, 1).
     """
@@ -95,6 +106,7 @@ class FoFxNTSM(Controller):
     guard: float = 1e-6
     fractional_method: str = "soe"
     fractional_kind: str = "rl"
+    first_sample: str = "point"
     tol: float = 1e-8
 
     RANGES: ClassVar[dict] = {
@@ -113,6 +125,15 @@ class FoFxNTSM(Controller):
         super().__post_init__()
         check_choice("fractional_method", self.fractional_method, ("soe", "gl"))
         check_choice("fractional_kind", self.fractional_kind, FRACTIONAL_KINDS)
+        check_choice("first_sample", self.first_sample, FIRST_SAMPLES)
+        if self.first_sample == "mean" and (
+            self.fractional_kind != "rl" or self.fractional_method != "soe"
+        ):
+            raise ValueError(
+                "first_sample='mean' needs fractional_kind='rl' and fractional_method='soe' "
+                f"(the singular RL term of the SOE operator), got {self.fractional_kind!r} "
+                f"and {self.fractional_method!r}"
+            )
 
     @classmethod
     def paper(cls) -> FoFxNTSM:
@@ -138,13 +159,14 @@ class FoFxNTSM(Controller):
         """The compiled law, gains, fractional operators (one channel per joint), l̂(0).
 
         The operators are D^(α-1) ε (the surface's I^(1-α), fed ε - ε(0) for
-        Caputo), D^α ε and D^α1 sign(s), of ``fractional_kind``; see
-        ``_fosmc_law``.
+        Caputo), D^α ε (with ``first_sample``) and D^α1 sign(s), of ``fractional_kind``;
+        see ``_fosmc_law``.
         """
         ops = []
-        for order in (self.alpha - 1.0, self.alpha, self.alpha1):
+        for i, order in enumerate((self.alpha - 1.0, self.alpha, self.alpha1)):
             op = StreamingOperator(
                 order, control_dt, self.fractional_method, kind=self.fractional_kind,
+                first_sample=self.first_sample if i == 1 else "point",
                 horizon=max(horizon, control_dt), tol=self.tol, channels=n_dof,
             )  # fmt: skip
             ops += [op.coefficients, op.state.copy()]

@@ -12,7 +12,15 @@ and Section 3):
 where :math:`U_k(t_n) = \int_0^{t_{n-1}} e^{-s_k (t_n - s)} x'(s)\,ds` with
 :math:`x'` piecewise constant, so that
 :math:`U_k(t_{n+1}) = e^{-s_k h} U_k(t_n) + e^{-s_k h}\varphi_0(s_k h)(x_n - x_{n-1})`.
-The RL kind adds :math:`x(0) t^{-\alpha}/\Gamma(1-\alpha)`.
+The RL kind adds :math:`x(0) t^{-\alpha}/\Gamma(1-\alpha)`, infinite at
+:math:`t = 0`. Its first output (``start_gain``, ``coef[8]``, times :math:`x_0`) is
+either the point value at :math:`t = h`, :math:`x_0 h^{-\alpha}/\Gamma(1-\alpha)`
+(``first_sample="point"``, the default), or the mean over the first interval,
+:math:`\frac{1}{h}\int_0^h x_0 t^{-\alpha}/\Gamma(1-\alpha)\,dt
+= x_0 h^{-\alpha}/\Gamma(2-\alpha)` (``"mean"``, :math:`1/(1-\alpha)` times
+larger). The mean is :math:`1/h` times the increment over :math:`[0, h]` of
+:math:`I^{1-\alpha} x_0 = x_0 t^{1-\alpha}/\Gamma(2-\alpha)`, of which the RL
+derivative is the derivative. Later outputs do not depend on the choice.
 
 For an integral of order :math:`\mu = -\text{order} \in (0, 1]` it is the
 product-trapezoidal rule (Diethelm, "The Analysis of Fractional Differential
@@ -30,6 +38,7 @@ import math
 import numpy as np
 from scipy.special import rgamma
 
+from .._validation import check_choice
 from . import _kernels as K
 from .soe import soe_kernel
 from .weights import gl_weights
@@ -72,10 +81,45 @@ def _header(method: int, size: int, *vals: float) -> np.ndarray:
     return h
 
 
+FIRST_SAMPLES = ("point", "mean")
+
+
 def soe_plan(
-    order: float, dt: float, horizon: float, tol: float, caputo: bool
+    order: float,
+    dt: float,
+    horizon: float,
+    tol: float,
+    caputo: bool,
+    first_sample: str = "point",
 ) -> tuple[np.ndarray, int]:
-    """Coefficients of the SOE streaming operator; returns (coef, P)."""
+    """Coefficients of the SOE streaming operator; returns (coef, P).
+
+    Parameters
+    ----------
+    order, dt, horizon, tol
+        As for :class:`fosmc.fractional.StreamingOperator`.
+    caputo : bool
+        Caputo derivative (no RL term); no effect on integrals.
+    first_sample : {"point", "mean"}, default "point"
+        First output of an RL derivative, 0 < order < 1: the RL term
+        x(0) t^-order / Γ(1-order) at t = h (``"point"``) or its mean over
+        [0, h], x(0) h^-order / Γ(2-order) (``"mean"``); see the module
+        docstring. ``"mean"`` is rejected for any other operator, which has no
+        singular term at t = 0.
+
+    Returns
+    -------
+    coef : ndarray
+        The constants, laid out as in :mod:`fosmc.fractional._kernels`.
+    P : int
+        Number of exponentials of the SOE kernel.
+    """
+    check_choice("first_sample", first_sample, FIRST_SAMPLES)
+    if first_sample == "mean" and (caputo or not 0.0 < order < 1.0):
+        raise ValueError(
+            "first_sample='mean' applies only to a Riemann-Liouville derivative of order "
+            f"in (0, 1), got order={order:g}, kind={'caputo' if caputo else 'rl'!r}"
+        )
     if order == 0.0:
         return _header(K.SOE, 0, 0.0, 0.0, 0.0, 0.0, dt, 1.0), 0
     if order > 0.0:
@@ -90,7 +134,10 @@ def soe_plan(
         a = decay * _phi0(z)
         b = -a
         w = ker.weights * rgamma(1.0 - order)
-        start = rl_gain * dt ** (-order)  # the RL term x(0) t^-a / Gamma(1-a) at t = h
+        if first_sample == "mean":  # mean of x(0) t^-a / Gamma(1-a) over [0, h]
+            start = dt ** (-order) * float(rgamma(2.0 - order))
+        else:  # the RL term x(0) t^-a / Gamma(1-a) at t = h
+            start = rl_gain * dt ** (-order)
         head = _header(K.SOE, ker.n_terms, c0, -c0, rl_gain, order, dt, 0.0, start)
     else:
         mu = -order

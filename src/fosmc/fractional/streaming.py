@@ -36,6 +36,16 @@ class StreamingOperator:
     kind : {"rl", "caputo"}, default "rl"
         Riemann–Liouville or Caputo. They differ only for ``order > 0`` and
         ``x(0) != 0``.
+    first_sample : {"point", "mean"}, default "point"
+        First output of an RL derivative (``kind="rl"``, 0 < ``order`` < 1,
+        ``method="soe"``), whose term x(0) t^-order / Γ(1-order) is infinite
+        at t = 0. ``"point"``: its value at t = dt, x(0) dt^-order / Γ(1-order).
+        ``"mean"``: its mean over the first interval,
+        (1/dt) ∫_0^dt x(0) t^-order / Γ(1-order) dt = x(0) dt^-order / Γ(2-order),
+        1 / (1 - order) times the point value; it is the increment of the RL
+        integral I^(1-order) x(0) over [0, dt], divided by dt. Only the first
+        output changes. Every other operator has no singular term and accepts
+        ``"point"`` only (a ``ValueError`` for ``"mean"``).
     horizon : float, default 20.0
         Longest time the operator will run, s. The SOE kernel is fitted on
         ``[dt, horizon]``; the GL history is sized for it.
@@ -53,6 +63,12 @@ class StreamingOperator:
     >>> op = StreamingOperator(-1.0, 0.1, horizon=1.0)   # plain integral
     >>> [round(op.step(1.0), 12) for _ in range(3)]
     [0.0, 0.1, 0.2]
+
+    The first sample of the RL derivative of a constant, point value and mean:
+
+    >>> [round(StreamingOperator(0.5, 0.01, first_sample=f).step(1.0), 6)
+    ...  for f in ("point", "mean")]
+    [5.641896, 11.283792]
     """
 
     def __init__(
@@ -62,6 +78,7 @@ class StreamingOperator:
         method: str = "soe",
         *,
         kind: str = "rl",
+        first_sample: str = "point",
         horizon: float = 20.0,
         tol: float = 1e-8,
         channels: int = 1,
@@ -71,6 +88,15 @@ class StreamingOperator:
         self.method = check_choice("method", method, STREAMING_METHODS)
         self.order = check_order(order, self.method)
         self.kind = check_choice("kind", kind, ("rl", "caputo"))
+        self.first_sample = check_choice("first_sample", first_sample, _plans.FIRST_SAMPLES)
+        if self.first_sample == "mean" and not (
+            self.method == "soe" and self.kind == "rl" and 0.0 < self.order < 1.0
+        ):
+            raise ValueError(
+                "first_sample='mean' applies only to the RL derivative (kind='rl', "
+                "0 < order < 1) of method 'soe', which is singular at t = 0; got "
+                f"method={self.method!r}, kind={self.kind!r}, order={self.order:g}"
+            )
         self.dt = check_positive("dt", dt)
         self.horizon = check_positive("horizon", horizon)
         if self.horizon < self.dt:
@@ -83,7 +109,7 @@ class StreamingOperator:
         self.n_terms = 0
         if self.method == "soe":
             self.coefficients, self.n_terms = _plans.soe_plan(
-                self.order, self.dt, self.horizon, self.tol, caputo
+                self.order, self.dt, self.horizon, self.tol, caputo, self.first_sample
             )
         elif self.method == "gl":
             cap = _plans.gl_capacity(self.dt, self.horizon)
@@ -137,6 +163,8 @@ class StreamingOperator:
 
     def __repr__(self) -> str:
         extra = f", P={self.n_terms}" if self.method == "soe" else ""
+        if self.first_sample != "point":
+            extra += f", first_sample={self.first_sample!r}"
         return (
             f"StreamingOperator(order={self.order:g}, dt={self.dt:g}, method={self.method!r}, "
             f"kind={self.kind!r}, channels={self.channels}{extra})"
