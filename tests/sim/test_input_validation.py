@@ -5,6 +5,7 @@ Each case was a silent wrong result or a traceback from deep inside before
 that names the parameter, its value and what is expected.
 """
 
+import dataclasses
 import importlib
 
 import numpy as np
@@ -161,6 +162,35 @@ def test_robot_parameters_must_be_finite():
 def test_nominal_parameters_must_be_finite():
     with pytest.raises(ValueError, match=r"nominal parameters .* must be finite; entry \(4,\)"):
         sim(nominal=_NaNPuma())
+
+
+@dataclasses.dataclass(frozen=True)
+class _NaNLowering(control.FoFxNTSM):
+    """A controller whose lowering puts a NaN into one of the arrays the law reads."""
+
+    which: str = "gains"
+
+    def lower(self, n_dof, control_dt, horizon):
+        k = super().lower(n_dof, control_dt, horizon)
+        if self.which == "ops":
+            ops = list(k.ops)
+            ops[1] = np.asarray(ops[1], float).copy()
+            ops[1][0] = np.nan
+            return k._replace(ops=tuple(ops))
+        a = getattr(k, self.which).copy()
+        a[0] = np.nan
+        return k._replace(**{self.which: a})
+
+
+@pytest.mark.parametrize(
+    ("which", "match"),
+    [("gains", r"gains \(controller.lower\(\).gains\) must be finite"),
+     ("adapt", r"initial state \(controller.lower\(\).adapt\) must be finite"),
+     ("ops", r"operator state \(controller.lower\(\).ops\[1\]\) must be finite")],
+)  # fmt: skip
+def test_controller_arrays_must_be_finite(which, match):
+    with pytest.raises(ValueError, match=match):
+        sim(controller=_NaNLowering(which=which))
 
 
 # --- the scenario's arrays ----------------------------------------------------------

@@ -203,6 +203,8 @@ def simulate(
     adapt = ck.adapt.copy()
     check_finite_array(f"{controller.name} gains (controller.lower().gains)", ck.gains)
     check_finite_array(f"{controller.name} initial state (controller.lower().adapt)", adapt)
+    for i, a in enumerate(ops):
+        check_finite_array(f"{controller.name} operator state (controller.lower().ops[{i}])", a)
     need = (n_steps + 1) * (width + adapt.size) * 8 + sum(a.nbytes for a in ops)
     _check_memory(need, horizon, dt, n_steps)
     tmax = np.broadcast_to(tau_arr, (n,)).copy()
