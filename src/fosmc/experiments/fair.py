@@ -69,6 +69,10 @@ CASES: dict[int, tuple[str, ...]] = {
 }
 PROPOSED = {1: "FoFxNTSM", 2: "AFoFxNTSM"}
 PENALTY = (1e3, 1e9, 1e9)  # objectives of a run that diverged (dominated by every real run)
+# The start-up torque is no objective (its one-sample impulse at t = 0 is an artifact of the
+# singular RL term), but it is bounded: no gains may use more start-up torque than the
+# proposed method's paper gains do, plus this slack.
+STARTUP_SLACK = 0.1
 
 
 @dataclasses.dataclass(frozen=True)
@@ -136,6 +140,10 @@ class FairSettings:
         Base seed; each (case, controller) study gets ``seed + 100 case + index``.
     tolerance : float
         Relative move of the front's hypervolume (log space) accepted as converged.
+    startup_cap : float, optional
+        Bound on the start-up peak torque (window [0, t_w)), N m, for every trial
+        (a constraint of NSGA-II). Default: (1 + :data:`STARTUP_SLACK`) times the
+        start-up peak of the proposed method's ``.paper()`` gains in that case.
     """
 
     horizon: float = 20.0
@@ -146,6 +154,7 @@ class FairSettings:
     population: int = 40
     seed: int = 0
     tolerance: float = 0.05
+    startup_cap: float | None = None
 
     def __post_init__(self) -> None:
         for k in ("horizon", "dt", "control_dt", "t_w", "tolerance"):
@@ -161,6 +170,9 @@ class FairSettings:
             v = getattr(self, k)
             if isinstance(v, bool) or not isinstance(v, int) or v < 2:
                 raise ValueError(f"{k} must be an integer >= 2, got {v!r}")
+        cap = self.startup_cap
+        if cap is not None and (isinstance(cap, bool) or not cap > 0 or not math.isfinite(cap)):
+            raise ValueError(f"startup_cap must be a finite number > 0, got {cap!r}")
         if not self.t_w < self.horizon:
             raise ValueError(f"t_w must be below the horizon {self.horizon:g}, got {self.t_w!r}")
 
@@ -337,24 +349,56 @@ def run_study(
     study.enqueue_trial(paper_params(name))
     space = SPACES[name]
     records: list[dict] = []
+    sim = {"horizon": settings.horizon, "dt": settings.dt, "control_dt": settings.control_dt,
+           "t_w": settings.t_w}  # fmt: skip
+    cap = startup_cap(case, settings)
 
     def objective(trial):
         params = {k: trial.suggest_float(k, p.lo, p.hi, log=p.log) for k, p in space.items()}
-        m = evaluate(
-            build_controller(name, params),
-            case,
-            horizon=settings.horizon,
-            dt=settings.dt,
-            control_dt=settings.control_dt,
-            t_w=settings.t_w,
-        )
+        m = evaluate(build_controller(name, params), case, **sim)
+        m["startup_cap"] = cap
         records.append({"trial": trial.number, "params": params, "metrics": m})
+        excess = m["peak_tau_startup"] - cap if m["status"] == "ok" else 1e9
+        trial.set_constraint("startup_peak", excess)
         if progress is not None:
             progress(len(records), total)
         return _objectives(m)
 
     study.optimize(objective, n_trials=total)
     return records
+
+
+def startup_cap(case: int, settings: FairSettings) -> float:
+    """The bound on the start-up peak torque of every trial of Case ``case``, N m.
+
+    Parameters
+    ----------
+    case : {1, 2}
+        The paper's case.
+    settings : FairSettings
+        Its ``startup_cap``, if set, is returned; otherwise (1 + :data:`STARTUP_SLACK`)
+        times the start-up peak of ``PROPOSED[case]``'s paper gains.
+    """
+    if settings.startup_cap is not None:
+        return float(settings.startup_cap)
+    m = evaluate(control.get(PROPOSED[case]).paper(), case, horizon=settings.horizon,
+                 dt=settings.dt, control_dt=settings.control_dt, t_w=settings.t_w)  # fmt: skip
+    if m["status"] != "ok":
+        raise RuntimeError(f"the paper gains of {PROPOSED[case]} diverge on Case {case}")
+    return (1.0 + STARTUP_SLACK) * m["peak_tau_startup"]
+
+
+def feasible(rec: dict) -> bool:
+    """True if the run finished and kept within its start-up cap (if it has one).
+
+    Parameters
+    ----------
+    rec : dict
+        A trial record.
+    """
+    m = rec["metrics"]
+    cap = m.get("startup_cap", math.inf)
+    return m.get("status") == "ok" and m.get("peak_tau_startup", 0.0) <= cap
 
 
 # --- fronts --------------------------------------------------------------------------------
@@ -441,8 +485,8 @@ def front_shift(early: list[dict], late: list[dict]) -> dict[str, float]:
         that every point of the late front is dominated by an early point
         moved by ε (0 if the early front is as good everywhere).
     """
-    a = _log_objectives([r for r in early if r["metrics"].get("status") == "ok"])
-    b = _log_objectives([r for r in late if r["metrics"].get("status") == "ok"])
+    a = _log_objectives([r for r in early if feasible(r)])
+    b = _log_objectives([r for r in late if feasible(r)])
     if a.size == 0 or b.size == 0:
         return {"hv_early": 0.0, "hv_late": 0.0, "relative": math.inf, "epsilon": math.inf}
     ref = b.max(axis=0) + 1.0
@@ -458,14 +502,14 @@ def front_shift(early: list[dict], late: list[dict]) -> dict[str, float]:
 
 
 def front(records: list[dict]) -> list[dict]:
-    """The non-dominated records (status ok) in trial order.
+    """The non-dominated feasible records (finished, within the start-up cap), in trial order.
 
     Parameters
     ----------
     records : list of dict
         Trial records of :func:`run_study`.
     """
-    ok = [r for r in records if r["metrics"].get("status") == "ok"]
+    ok = [r for r in records if feasible(r)]
     if not ok:
         return []
     mask = pareto_mask(np.array([_objectives(r["metrics"]) for r in ok]))
@@ -487,7 +531,7 @@ def within_budget(records: list[dict], peak: float, chat: float, tol: float) -> 
     ok = [
         r
         for r in records
-        if r["metrics"].get("status") == "ok"
+        if feasible(r)
         and r["metrics"]["peak_tau_steady"] <= peak * (1 + tol)
         and r["metrics"]["chattering_steady"] <= chat * (1 + tol)
     ]
@@ -591,6 +635,10 @@ def summarize_case(
         out["n_diverged"] = out.get("n_diverged", {}) | {
             name: sum(r["metrics"].get("status") != "ok" for r in recs)
         }
+        out["n_over_startup_cap"] = out.get("n_over_startup_cap", {}) | {
+            name: sum(r["metrics"].get("status") == "ok" and not feasible(r) for r in recs)
+        }
+        out["startup_cap"] = recs[0]["metrics"].get("startup_cap")
         if case == 2 and name in PAPER_RMS:
             out["nearest_paper_rms"][name] = [
                 _slim(r) for r in nearest_to(recs, PAPER_RMS[name])[:5]
