@@ -8,7 +8,7 @@ Subcommands so far:
     product-trapezoid over the whole horizon.
 
 ``fosmc simulate [--controller NAME] [--scenario 1|2] [--dt DT] [--control-dt DT]
-[--horizon T] [--kind rl|caputo] [--plot FILE.png] [--save FILE.npz]``
+[--horizon T] [--plot FILE.png] [--save FILE.npz]``
     Run one closed loop on the AKB PUMA 560 and print its metrics.
 
 ``fosmc compare [--scenario 1|2] [--out DIR] [--horizon T] [--dt DT] [--control-dt DT]``
@@ -98,8 +98,6 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         ctrl = control.get(name).paper().replace(**gains)
     else:
         ctrl = control.get(args.controller).paper()
-    if args.kind is not None:
-        ctrl = ctrl.replace(fractional_kind=args.kind)
     if args.robot:
         robot = _load_robot(args.robot)
         sc = scenarios.joint_sinusoid(robot.n_dof, horizon=args.horizon)
@@ -321,7 +319,6 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--dt", type=float, default=1e-4, help="plant step, s (default 1e-4)")
     m.add_argument("--control-dt", type=float, default=1e-3, help="control period, s")
     m.add_argument("--horizon", type=float, default=20.0, help="horizon, s (default 20)")
-    m.add_argument("--kind", choices=("rl", "caputo"), help="fractional kind (default rl)")
     m.add_argument("--plot", metavar="FILE", help="write a figure of the run (PNG, SVG, PDF)")
     m.add_argument("--save", metavar="FILE", help="save the result (.npz)")
     m.add_argument("--gains", metavar="FILE", help="controller and gains from a TOML file "

@@ -1,11 +1,11 @@
 """The law's D^α ε is the derivative of the surface's memory term, for every kind offered.
 
 Surface (9) and law (19)–(21): the law cancels δ3 D^α ε, so ṡ obeys the reaching law
-only if D^α ε is exactly d/dt of the surface's δ3 D^(α-1) term. For the RL kind that is
-the RL integral I^(1-α) ε; for the Caputo kind the surface integrates ε - ε(0). Were it
-I^(1-α) ε in the Caputo case, ṡ would keep δ3 ε(0) t^-α / Γ(1-α), which the law does
-not cancel (before the fix: from ‖ε(0)‖ = 1, ‖s‖ reached 1e-3 only at 2.6 s; from 10,
-never).
+only if D^α ε is exactly d/dt of the surface's δ3 D^(α-1) term. For the RL kind, the
+only one offered, that is the RL integral I^(1-α) ε. The Caputo kind was removed: with
+I^(1-α) ε in the surface, ṡ kept δ3 ε(0) t^-α / Γ(1-α) (from ‖ε(0)‖ = 1, ‖s‖ reached
+1e-3 only at 2.6 s; from 10, never), and the consistent surface I^(1-α)[ε - ε(0)] does
+not let the error go to zero (the last two tests show why).
 """
 
 import functools
@@ -36,9 +36,11 @@ def _run(kind: str, m: float):
 
 
 def test_kinds_offered():
-    assert FRACTIONAL_KINDS == ("rl", "caputo")
+    assert FRACTIONAL_KINDS == ("rl",)
     with pytest.raises(ValueError, match="unknown fractional_kind 'gl'"):
         control.FoFxNTSM(fractional_kind="gl")
+    with pytest.raises(ValueError, match="stalls at a fraction of ε"):
+        control.AFoFxNTSM.paper().replace(fractional_kind="caputo")
 
 
 @pytest.mark.parametrize("m", [1.0, 10.0])
@@ -81,17 +83,23 @@ def test_sdot_is_the_reaching_law(kind, m):
     assert worst < 0.02 * leftover, (kind, m, worst, leftover)
 
 
-@pytest.mark.parametrize("m", [1.0, 10.0])
-def test_caputo_surface_remembers_the_initial_error(m):
-    """The price of consistency, documented in FoFxNTSM: on s = 0 the Caputo error stalls.
+@pytest.mark.parametrize("alpha", [0.5, 0.9])
+def test_the_consistent_caputo_memory_does_not_vanish_with_the_error(alpha):
+    """Why Caputo was removed: I^(1-α)[x - x(0)] -> -x(0) t^(1-α) / Γ(2-α) as x -> 0.
 
-    Its memory term δ3 I^(1-α)[ε - ε(0)] tends to -δ3 ε(0) t^(1-α) / Γ(2-α), not 0, so
-    the sliding phase holds ε at a fraction of ε(0) (measured at 0.25 s: 0.36 for m = 1,
-    2.3 for m = 10), where RL has 0.012 and 0.025.
+    So a surface with that memory term, the only one whose derivative is the Caputo
+    D^α ε of the law, cannot have s = 0 and ε -> 0 together.
     """
-    err = {kind: np.abs(_run(kind, m)[1].error[round(0.25 / DT)]) for kind in FRACTIONAL_KINDS}
-    assert np.all(err["caputo"] > 0.2 * m)
-    assert np.all(err["rl"] < 0.05)
+    h, n = 1e-3, 20_000
+    t = np.arange(n) * h
+    x = 0.8 * np.exp(-t / 0.05)  # an error that decays to zero
+    shifted = StreamingOperator(alpha - 1, h, horizon=n * h).run(x - x[0])
+    plain = StreamingOperator(alpha - 1, h, horizon=n * h).run(x)
+    limit = -x[0] * t ** (1 - alpha) / math.gamma(2 - alpha)
+    late = t > 10.0
+    np.testing.assert_allclose(shifted[late] - plain[late], limit[late], rtol=1e-6)
+    assert np.all(np.abs(shifted[late]) > 0.9 * np.abs(limit[late]))  # it grows, not vanishes
+    assert np.all(np.abs(plain[late]) < 0.01 * np.abs(limit[late]))  # the RL one vanishes
 
 
 @pytest.mark.parametrize("alpha", [0.5, 0.9])

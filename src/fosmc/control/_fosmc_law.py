@@ -13,19 +13,6 @@ inverse of M̂ is formed. In AFoFxNTSM (32)–(33) the estimates l̂1..l̂3 repl
 ι1..ι3, and the dead-zone law (34), dl̂_i/dt = γ_i ‖s‖ Δω_i if ‖s‖ > ω, with
 Δω = [1, ‖q‖, ‖q̇‖²], is integrated by forward Euler at the control rate.
 
-The law's δ3 D^α ε is the derivative of the surface's δ3 D^(α-1) ε, for both
-kinds (gain ``caputo``):
-
-- RL (the paper's Definition 1, ``caputo`` = 0): D^(α-1) ε = I^(1-α) ε and
-  d/dt I^(1-α) ε = RL D^α ε, which the D^α ε operator computes.
-- Caputo (``caputo`` = 1, our option): the surface's term is I^(1-α)[ε - ε(0)],
-  since d/dt I^(1-α)[ε - ε(0)] = RL D^α[ε - ε(0)] = Caputo D^α ε, the law's
-  term. (I^(1-α) ε would leave δ3 ε(0) t^-α / Γ(1-α) in ṡ, not cancelled.)
-  ε(0) is the error of the first tick; it is not recomputed but read from the
-  state of the D^α ε operator, whose channel c starts with [n, x0, ...] in
-  every method (``fosmc.fractional._kernels``). ``FoFxNTSM`` documents what
-  this surface does to the sliding phase.
-
 The guard of K(ε) = β1 |ε|^(β1-1) (singular at ε = 0 for β1 < 1):
 K = β1 max(|ε|, guard)^(β1-1), and K = 0 where ε = 0 exactly, as in the paper.
 The same guard is applied to |ε|^(β2-1), which is regular (β2 > 1).
@@ -47,7 +34,7 @@ GAINS = (
     "beta1", "beta2", "zeta1", "zeta2",
     "iota1", "iota2", "iota3",
     "gamma1", "gamma2", "gamma3", "omega",
-    "guard", "adaptive", "control_dt", "integer", "caputo",
+    "guard", "adaptive", "control_dt", "integer",
 )  # fmt: skip
 IDX = {name: i for i, name in enumerate(GAINS)}
 
@@ -112,13 +99,6 @@ def _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, soe):
         for i in range(n):
             fi[i] = e[i]
             fd[i] = ed[i]
-    elif g[21] != 0.0:  # Caputo: the surface integrates ε - ε(0), see the module docstring
-        _step(ops[2], ops[3], e, fd, soe)  # first, so that it holds ε(0) at the first tick
-        stride = ops[3].shape[0] // n
-        shifted = scratch[4]  # free until the bracket {…}
-        for i in range(n):
-            shifted[i] = e[i] - ops[3][i * stride + 1]  # ε - ε(0)
-        _step(ops[0], ops[1], shifted, fi, soe)
     else:
         _step(ops[0], ops[1], e, fi, soe)
         _step(ops[2], ops[3], e, fd, soe)

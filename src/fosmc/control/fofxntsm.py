@@ -17,7 +17,14 @@ from .base import Controller, ControllerKernel, register
 __all__ = ["AFoFxNTSM", "FoFxNTSM", "FxNTSM"]
 
 _POS = (0.0, None, True, False)
-FRACTIONAL_KINDS = ("rl", "caputo")  # the kinds offered by fractional_kind
+FRACTIONAL_KINDS = ("rl",)  # the kinds offered by fractional_kind; see _CAPUTO_REMOVED
+_CAPUTO_REMOVED = (
+    "fractional_kind='caputo' is not offered: a Caputo law is consistent with surface (9) "
+    "only if the surface integrates ε - ε(0), and then its memory term tends to "
+    "-δ3 ε(0) t^(1-α)/Γ(2-α), so the error stalls at a fraction of ε(0) instead of tracking; "
+    "with I^(1-α) ε in the surface, ṡ keeps δ3 ε(0) t^-α/Γ(1-α) and the reaching proof fails. "
+    "Use 'rl' (the paper's Definition 1), and first_sample='mean' to soften the start"
+)
 
 
 @register
@@ -47,32 +54,21 @@ class FoFxNTSM(Controller):
         ``_fosmc_law``); results are insensitive to it over 1e-9..1e-3.
     fractional_method : {"soe", "gl"}
         Streaming operator for the three fractional terms.
-    fractional_kind : {"rl", "caputo"}
-        Kind of the fractional terms; either way the law's δ3 D^α ε is exactly
-        the derivative of the surface's memory term, so that (19)–(21) leave
-        the reaching law (21) in ṡ.
-
-        ``"rl"`` (default): Riemann–Liouville, the paper's Definition 1. The
-        surface term of (9) is the RL integral I^(1-α) ε and the law uses its
-        derivative, the RL D^α ε. With ε(0) != 0 that contains
-        ε(0) t^-α / Γ(1-α), a large torque as t -> 0 (see ``first_sample``).
-
-        ``"caputo"``: our option, not the paper's. The law's D^α ε and
-        D^α1 sign(s) are Caputo derivatives, and the surface integrates the
-        error from its first sample,
-        s = ε̇ + δ1 sig^β1(ε) + δ2 sig^β2(ε) + δ3 I^(1-α)[ε - ε(0)],
-        since d/dt I^(1-α)[ε - ε(0)] = RL D^α[ε - ε(0)] = Caputo D^α ε; ε(0)
-        is the error of the first control tick, kept in the controller's state.
-        (With I^(1-α) ε in the surface, ṡ would keep δ3 ε(0) t^-α / Γ(1-α),
-        which the law does not cancel.) The price: this memory term does not
-        vanish with ε, it tends to -δ3 ε(0) t^(1-α) / Γ(2-α), so on s = 0 the
-        error does not converge to zero. It settles at a fraction of ε(0) and
-        then drifts slowly back towards it (Case 1, control_dt = 1e-3:
-        ε(20 s) = (-0.090, -0.090, 0.373) rad from ε(0) = (-0.2, -0.2, 0.8),
-        against 4e-5 rad with RL). Every surface whose derivative's memory
-        term is the Caputo D^α ε differs from the RL one by
-        -δ3 ε(0) t^(1-α) / Γ(2-α) + const, so every consistent Caputo surface
-        does this. Use ``"rl"`` to track.
+    fractional_kind : {"rl"}
+        Riemann–Liouville, the paper's Definition 1: the surface term of (9) is
+        the RL integral I^(1-α) ε and the law uses its derivative, the RL
+        D^α ε, so that (19)–(21) leave the reaching law (21) in ṡ. With
+        ε(0) != 0 that contains ε(0) t^-α / Γ(1-α), a large torque as t -> 0
+        (see ``first_sample``). A Caputo option was offered and removed: the
+        law's Caputo D^α ε is the derivative of the surface's term only if that
+        term is I^(1-α)[ε - ε(0)], which tends to -δ3 ε(0) t^(1-α) / Γ(2-α)
+        as ε -> 0, so on s = 0 the error stalls at a fraction of ε(0) (Case 1,
+        control_dt = 1e-3: ε(20 s) = (-0.090, -0.090, 0.373) rad from
+        ε(0) = (-0.2, -0.2, 0.8), against 4e-5 rad with RL). Every consistent
+        Caputo surface differs from the RL one by that term plus a constant;
+        an inconsistent one (I^(1-α) ε with a Caputo law) leaves
+        δ3 ε(0) t^-α / Γ(1-α) in ṡ, and s then reached 1e-3 only at 2.6 s from
+        ‖ε(0)‖ = 1 and never from 10.
     first_sample : {"point", "mean"}
         First sample of the RL term ε(0) t^-α / Γ(1-α) of D^α ε, infinite at
         t = 0 (see :class:`fosmc.fractional.StreamingOperator`): ``"point"``
@@ -81,8 +77,8 @@ class FoFxNTSM(Controller):
         increment of the surface's δ3 I^(1-α) ε(0) over that period divided
         by the period: the first tick then cancels the surface's first step
         (for ε near ε(0) over it). Only the first tick's torque changes.
-        ``"mean"`` needs ``fractional_kind="rl"`` and
-        ``fractional_method="soe"``; D^α1 sign(s) always uses the point value.
+        ``"mean"`` needs ``fractional_method="soe"``; D^α1 sign(s) always uses
+        the point value.
     tol : float
         SOE kernel tolerance, in (0, 1).
     """
@@ -124,6 +120,8 @@ class FoFxNTSM(Controller):
     def __post_init__(self) -> None:
         super().__post_init__()
         check_choice("fractional_method", self.fractional_method, ("soe", "gl"))
+        if self.fractional_kind == "caputo":
+            raise ValueError(_CAPUTO_REMOVED)
         check_choice("fractional_kind", self.fractional_kind, FRACTIONAL_KINDS)
         check_choice("first_sample", self.first_sample, FIRST_SAMPLES)
         if self.first_sample == "mean" and (
@@ -149,8 +147,6 @@ class FoFxNTSM(Controller):
                 g[i] = control_dt
             elif k in ("adaptive", "integer"):
                 g[i] = 0.0
-            elif k == "caputo":
-                g[i] = 1.0 if self.fractional_kind == "caputo" else 0.0
             elif hasattr(self, k):
                 g[i] = getattr(self, k)
         return g
@@ -158,9 +154,8 @@ class FoFxNTSM(Controller):
     def lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
         """The compiled law, gains, fractional operators (one channel per joint), l̂(0).
 
-        The operators are D^(α-1) ε (the surface's I^(1-α), fed ε - ε(0) for
-        Caputo), D^α ε (with ``first_sample``) and D^α1 sign(s), of ``fractional_kind``;
-        see ``_fosmc_law``.
+        The operators are D^(α-1) ε (the surface's I^(1-α)), D^α ε (with
+        ``first_sample``) and D^α1 sign(s); see ``_fosmc_law``.
         """
         ops = []
         for i, order in enumerate((self.alpha - 1.0, self.alpha, self.alpha1)):

@@ -315,9 +315,6 @@ def reproduce(
         st, tick, fofx.replace(first_sample="mean"), st.sweep_dt
     )
     sweeps[f"step {2 * st.sweep_dt:g} s"] = _sweep(st, tick, fofx, 2 * st.sweep_dt)
-    sweeps["Caputo kind (consistent surface)"] = _sweep(
-        st, tick, fofx.replace(fractional_kind="caputo"), st.sweep_dt
-    )
     tick("ideal sliding motion")
     ideal = ideal_sliding.fixed_time_study(
         st.sweep_magnitudes,

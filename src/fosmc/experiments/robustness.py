@@ -198,6 +198,7 @@ def run_summaries(
             out[name] = {"status": "diverged", "reason": str(exc)}
             continue
         m = {"status": "ok", **metrics.summary(res, t_w), "l_hat_growth": _drift(res)}
+        m["l_hat_final"] = res.gains[-1].tolist()
         late = res.time > res.time[-1] / 2
         m["max_err_second_half"] = float(np.max(np.abs(res.error[late])))
         out[name] = m
