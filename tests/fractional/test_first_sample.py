@@ -77,7 +77,7 @@ def test_controller_field():
     for cls in (control.FoFxNTSM, control.AFoFxNTSM, control.FxNTSM):
         assert cls.paper().first_sample == "point"
         assert cls(first_sample="mean").first_sample == "mean"
-    with pytest.raises(ValueError, match="first_sample='mean' needs fractional_kind='rl'"):
+    with pytest.raises(ValueError, match="fractional_kind='caputo' is not offered"):
         control.AFoFxNTSM(first_sample="mean", fractional_kind="caputo")
     with pytest.raises(ValueError, match="and fractional_method='soe'"):
         control.FoFxNTSM(first_sample="mean", fractional_method="gl")
