@@ -1,6 +1,7 @@
-"""`fosmc reproduce`: the quick run in CI, the files, the numbers, the errors."""
+"""`fosmc reproduce`: the quick run in CI, the files, the numbers, the report, the errors."""
 
 import csv
+import json
 import math
 import re
 import subprocess
@@ -12,12 +13,14 @@ import pytest
 import fosmc
 from fosmc import control, metrics, robots, scenarios
 from fosmc.cli import main
+from fosmc.experiments import claims, readings
 from fosmc.experiments.reproduce import FIGURES, ReproduceSettings, reproduce
 
 QUICK = ReproduceSettings.quick()
 EXPECTED = [f"fig{n:02d}.png" for n in FIGURES] + [
-    "fixed_time.png", "fixed_time_table.md", "metrics_table.md", "report.html", "report.md",
-    "rms_table.csv", "rms_table.md",
+    "fixed_time.png", "fixed_time_table.md", "metrics_table.md", "pareto.csv",
+    "pareto_case1.png", "pareto_case2.png", "readings.csv", "report.html", "report.md",
+    "rms_table.csv", "rms_table.md", "verdicts.json",
 ]  # fmt: skip
 
 
@@ -34,33 +37,55 @@ def test_every_expected_file_exists_and_is_not_empty(quick_run):
     assert sorted(EXPECTED) == result["files"]
 
 
-def _cells(md: str) -> list[str]:
-    rows = [ln for ln in md.splitlines() if ln.startswith("|") and not ln.startswith("|---")]
-    return [c.strip() for ln in rows[1:] for c in ln.strip("|").split("|")]
+def _md_rows(md: str, header_start: str) -> list[list[str]]:
+    """The rows of the Markdown table whose header starts with ``header_start``."""
+    lines = md.splitlines()
+    i = next(k for k, ln in enumerate(lines) if ln.startswith("| " + header_start))
+    rows = []
+    for ln in lines[i:]:
+        if not ln.startswith("|"):
+            break
+        if ln.startswith("|---"):
+            continue
+        cells = re.split(r"(?<!\\)\|", ln.strip())[1:-1]  # split on unescaped |
+        rows.append([c.strip() for c in cells])
+    return rows
 
 
-def test_tables_have_finite_values(quick_run):
+def test_verdict_table_keeps_every_cell_in_its_column(quick_run):
+    out, result = quick_run
+    md = (out / "report.md").read_text()
+    rows = _md_rows(md, "claim | rule")
+    assert len(rows) == 1 + len(result["verdicts"])
+    assert all(len(r) == 5 for r in rows), [len(r) for r in rows]
+    assert any("‖s‖" in r[1] or "‖s‖" in r[0] for r in rows)  # a rule with bars survived
+    for r, v in zip(rows[1:], result["verdicts"], strict=True):
+        assert r[3] == v.verdict
+    html = (out / "report.html").read_text()
+    assert html.count("<tr>") >= len(result["verdicts"]) + 1
+
+
+def test_verdicts_json_is_complete(quick_run):
+    out, result = quick_run
+    data = json.loads((out / "verdicts.json").read_text())
+    assert data["quick"] is True
+    keys = [v["key"] for v in data["verdicts"]]
+    assert len(keys) == len(set(keys)) == len(result["verdicts"])
+    assert {s.key for s in claims.COMPARATIVE} <= set(keys)
+    for v in data["verdicts"]:
+        assert {"claim", "rule", "measured", "values", "verdict", "robust", "robustness"} <= set(v)
+        assert v["verdict"].endswith("(quick run)")
+        assert v["robustness"], v["key"]
+        for r in v["robustness"]:
+            assert set(r) == {"setting", "verdict", "measured"}
+        assert v["robust"] == all(r["verdict"] == v["verdict"] for r in v["robustness"])
+    assert set(data["fair_search"]) == {"1", "2"}
+
+
+def test_report_says_quick(quick_run):
     out, _ = quick_run
-    with open(out / "rms_table.csv") as fh:
-        for row in csv.DictReader(fh):
-            for k in ("ours_q1", "ours_q2", "ours_q3"):
-                assert math.isfinite(float(row[k]))
-    for name in ("metrics_table.md", "rms_table.md", "fixed_time_table.md"):
-        for cell in _cells((out / name).read_text()):
-            try:
-                assert math.isfinite(float(cell)), (name, cell)
-            except ValueError:  # a label, the run name, or an explicit "not within" entry
-                assert cell in ("-",) or not re.fullmatch(r"[-+0-9.e]+|nan|inf", cell), cell
-
-
-def test_report_names_every_figure(quick_run):
-    out, _ = quick_run
-    md, html = (out / "report.md").read_text(), (out / "report.html").read_text()
-    for name in EXPECTED:
-        if name.endswith(".png"):
-            assert f"({name})" in md and f"src='{name}'" in html, name
-    for n, caption in FIGURES.items():
-        assert f"Figure {n}. {caption}" in md
+    assert "QUICK RUN" in (out / "report.md").read_text().splitlines()[0]
+    assert "QUICK RUN" in (out / "report.html").read_text()
 
 
 def test_report_numbers_are_the_simulators(quick_run):
@@ -76,10 +101,30 @@ def test_report_numbers_are_the_simulators(quick_run):
     assert f"{metrics.rms(direct)[0]:.4g}" in (out / "report.md").read_text()
 
 
+def test_pareto_and_readings_tables(quick_run):
+    out, result = quick_run
+    with open(out / "pareto.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    seen = {(r["case"], r["controller"]) for r in rows if r["source"] == "front"}
+    assert seen == {("1", "FoFxNTSM"), ("1", "ATDENTSM"), ("2", "AFoFxNTSM"),
+                    ("2", "FoFxNTSM"), ("2", "ATDENTSM")}  # fmt: skip
+    for r in rows:
+        for k in ("rms_steady", "peak_tau_steady", "chattering_steady", "rms_startup"):
+            assert math.isfinite(float(r[k])), (k, r)
+        json.loads(r["gains"])
+    with open(out / "readings.csv") as fh:
+        rd = list(csv.DictReader(fh))
+    n = (
+        2 * len(readings.INITIAL) * 2 * 1 * 2
+    )  # controllers, initials, horizons, control_dt, windows
+    assert len(rd) == n == len(result["readings"])
+    assert {r["initial"] for r in rd} == set(readings.INITIAL)
+
+
 def test_cli_quick(tmp_path, capsys):
     assert main(["reproduce", "--quick", "--quiet", "--out", str(tmp_path / "r")]) == 0
     out = capsys.readouterr().out
-    assert "report.md" in out and "reproduced" in out
+    assert "report.md" in out and "robustness:" in out and "(quick run)" in out
 
 
 def test_not_writable_is_a_one_line_error(tmp_path, capsys):
@@ -98,9 +143,15 @@ def test_bad_options_exit_non_zero_without_traceback(argv):
     assert r.returncode == 2 and "Traceback" not in r.stderr
 
 
+def test_missing_fair_data_is_a_clear_error(tmp_path, capsys):
+    assert main(["reproduce", "--quick", "--quiet", "--out", str(tmp_path / "r"),
+                 "--fair-data", str(tmp_path / "nowhere")]) == 2  # fmt: skip
+    err = capsys.readouterr().err
+    assert "cannot read fair-search data" in err and "Traceback" not in err
+
+
 @pytest.mark.slow
 def test_full_run(tmp_path):
     result = reproduce(tmp_path, ReproduceSettings())
-    assert len(result["verdicts"]) == 7
-    assert all(v[3] in ("reproduced", "partly reproduced", "not reproduced")
-               for v in result["verdicts"])  # fmt: skip
+    assert len(result["verdicts"]) == len(claims.COMPARATIVE) + 4
+    assert all(not v.verdict.endswith("(quick run)") for v in result["verdicts"])

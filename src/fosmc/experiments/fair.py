@@ -560,7 +560,7 @@ def nearest_to(records: list[dict], rms_target: tuple[float, ...]) -> list[dict]
 
 # --- the whole job ----------------------------------------------------------------------------
 def _study_job(args: tuple) -> tuple[str, int, list[dict], float]:
-    name, case, settings = args
+    name, case, settings, quiet = args
     t0 = time.perf_counter()
     step = max(1, settings.trials // 4)
 
@@ -568,7 +568,7 @@ def _study_job(args: tuple) -> tuple[str, int, list[dict], float]:
         if done % step == 0 or done == total:
             print(f"  case {case} {name}: {done}/{total} trials", flush=True)
 
-    recs = run_study(name, case, settings, progress=progress)
+    recs = run_study(name, case, settings, progress=None if quiet else progress)
     return name, case, recs, time.perf_counter() - t0
 
 
@@ -683,7 +683,7 @@ def tune_fair(
             raise ValueError(f"case must be 1 or 2, got {c!r}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    jobs = [(name, c, st) for c in cases for name in CASES[c]]
+    jobs = [(name, c, st, quiet) for c in cases for name in CASES[c]]
     t0 = time.perf_counter()
     if workers == 1:
         results = [_study_job(j) for j in jobs]
