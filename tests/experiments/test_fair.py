@@ -111,3 +111,25 @@ def test_a_tiny_study_is_seeded_and_starts_at_the_paper_gains():
     assert a[0]["params"] == fair.paper_params("ATDENTSM")
     direct = fair.evaluate(fair.start_controller("ATDENTSM"), 2, horizon=1.5, t_w=0.5)
     assert a[0]["metrics"]["rms_steady"] == direct["rms_steady"]
+
+
+def test_the_whole_job_writes_data_that_loads(tmp_path):
+    st = fair.FairSettings(horizon=1.5, trials=2, population=2, t_w=0.5)
+    files = fair.tune_fair(tmp_path, st, cases=(2,), quiet=True)
+    data = fair.load_fair(2, files[2])
+    assert set(data["fronts"]) == set(fair.CASES[2])
+    assert data["provenance"]["budget_trials"] == {"N": 2, "2N": 4}
+    assert data["startup_cap"] == pytest.approx(
+        1.1 * data["paper"]["AFoFxNTSM"]["metrics"]["peak_tau_startup"]
+    )
+    with pytest.raises(ValueError, match="not 1"):
+        fair.load_fair(1, files[2])
+
+
+def test_cli_needs_a_config_or_fair(capsys):
+    from fosmc.cli import main
+
+    assert main(["tune"]) == 2
+    assert "--fair" in capsys.readouterr().err
+    assert main(["tune", "x.toml", "--fair"]) == 2
+    assert "takes no CONFIG" in capsys.readouterr().err
