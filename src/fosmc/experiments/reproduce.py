@@ -405,9 +405,14 @@ def reproduce(
         "paper q1",
         "paper q2",
         "paper q3",
+        "max factor from the paper",
         "peak abs(τ), start-up / steady (N m)",
     ]
     rms_rows, rms_csv = [], []
+
+    def factor(ours, paper) -> str:
+        return f"{math.exp(readings.distance(tuple(ours), paper)):.3g}x" if paper else "-"
+
     table_runs = [
         ("Case 2, AFoFxNTSM (paper gains)", "case2/AFoFxNTSM", "AFoFxNTSM"),
         ("Case 2, ATDENTSM (fair, RMS claim)", "rms_case2/b", "ATDENTSM"),
@@ -425,6 +430,7 @@ def reproduce(
                 label,
                 *(f"{v:.4g}" for v in ours),
                 *((f"{v:.4g}" for v in paper) if paper else ("-", "-", "-")),
+                factor(ours, paper),
                 f"{m['peak_tau_startup']:.4g} / {m['peak_tau_steady']:.4g}",
             ]
         )
@@ -444,6 +450,7 @@ def reproduce(
                 f"{near[0]['trial']}, at {data[2]['provenance']['settings']['horizon']:g} s)",
                 *(f"{m[f'rms{j}_whole']:.4g}" for j in (1, 2, 3)),
                 *(f"{v:.4g}" for v in PAPER_RMS["ATDENTSM"]),
+                factor([m[f"rms{j}_whole"] for j in (1, 2, 3)], PAPER_RMS["ATDENTSM"]),
                 f"{m['peak_tau_startup']:.4g} / {m['peak_tau_steady']:.4g}",
             ]
         )
@@ -651,6 +658,7 @@ def reproduce(
             f"Ts1 = {bounds.Ts1:.4g} s (31), Ts2 = {bounds.Ts2:.4g} s (46, as printed).",
         ),
         ("table", sw_header, sw_rows),
+        ("p", _proof_note(ideal)),
         ("fig", figs["fixed_time"].name, "Settling times against the bounds"),
         ("h2", "Settings"),
         (
@@ -683,6 +691,29 @@ def reproduce(
         "files": files,
         "chosen": chosen,
     }
+
+
+def _proof_note(ideal) -> str:
+    """Where the proof of (16)-(18) fails, with the ideal motion's numbers at the largest ε(0)."""
+    r = [x for x in ideal if math.isfinite(x.t_cross)]
+    r = max(r, key=lambda x: x.magnitude) if r else None
+    nums = (
+        f" From ε(0) = {r.magnitude:g} rad the ideal motion crosses ε = 0 at {r.t_cross:.3g} s, "
+        f"undershoots to {r.undershoot:.3g} ε(0), and V̇1 = ε ε̇ reaches +{r.vdot_max:.3g} rad²/s."
+        if r
+        else ""
+    )
+    return (
+        "Why the error is not fixed-time: eqs. (14)-(15) hold, but the step to (16) drops "
+        "-δ3 εᵀ D^(α-1) ε, which is not sign-definite. D^(α-1) ε = I^(1-α) ε is a weighted mean "
+        "of the past error, so when ε reaches 0 the memory is not 0, ε̇ is not 0, and ε crosses: "
+        "ε = 0 is not invariant for (12), and V1 = ½ εᵀε cannot be a Lyapunov function of a "
+        "system with memory." + nums + " Afterwards δ1 |ε|^β1 ≈ δ3 |I^(1-α) ε| and the memory "
+        "decays only like t^-α, so the settling time grows with ε(0). With δ3 = 0 the motion "
+        "is memoryless and settles before T1 for every ε(0), as the table shows: the slow "
+        "settling is a property of the paper's surface, not of the simulator (whose ε follows "
+        "the ideal motion; tests/test_ideal_sliding.py)."
+    )
 
 
 def _clean(o):
