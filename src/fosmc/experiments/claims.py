@@ -8,6 +8,9 @@ budget (+ :data:`TOL`) is chosen, and the two are compared
 (:func:`fosmc.experiments.verdicts.pairwise`, a tie within :data:`TIE` is no
 advantage). The verdict is then recomputed:
 
+The convergence claim is judged at the start-up peak torque and the steady
+chattering of the paper's gains, since convergence happens at start-up.
+
 - at every budget of the fronts (:func:`fosmc.experiments.verdicts.compare_fronts`),
   so that a verdict that holds only at the paper's budget says so;
 - on the fronts after N trials instead of 2 N (the search's convergence);
@@ -34,12 +37,14 @@ UNITS = {
     "rms_steady": "rad",
     "chattering_steady": "N m/s",
     "peak_tau_steady": "N m",
+    "peak_tau_startup": "N m",
     "settling": "s",
 }
 NAMES = {
     "rms_steady": "steady RMS",
     "chattering_steady": "steady chattering",
     "peak_tau_steady": "steady peak torque",
+    "peak_tau_startup": "start-up peak torque",
     "settling": "settling time to 0.01 rad",
 }
 
@@ -59,6 +64,8 @@ class Comparative:
 
 _TC = ("peak_tau_steady", "chattering_steady")
 _RP = ("rms_steady", "peak_tau_steady")
+# Convergence happens at start-up, so its budget is the start-up torque (and the chattering).
+_SC = ("peak_tau_startup", "chattering_steady")
 COMPARATIVE = (
     Comparative(
         "rms_case2",
@@ -85,7 +92,7 @@ COMPARATIVE = (
         "AFoFxNTSM",
         "ATDENTSM",
         "settling",
-        _TC,
+        _SC,
     ),
     Comparative(
         "rms_case1",
@@ -156,6 +163,8 @@ def _fmt(x: float) -> str:
 def _pair_verdict(a: float, b: float) -> str:
     if not np.isfinite(a) and not np.isfinite(b):
         return "not decidable (no point within the budget)"
+    if np.isfinite(a) and np.isfinite(b) and max(a, b) <= (1 + TIE) * min(a, b):
+        return f"{vd.NOT} (equal within {TIE:.0%})"
     return vd.pairwise(a, b, TIE)
 
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -61,6 +62,10 @@ class ReproduceSettings:
     fair_dir : str, optional
         A folder with ``fair_case1.json`` and ``fair_case2.json`` from
         ``fosmc tune --fair``; default the shipped data.
+    workers : int
+        Processes for the robustness runs, besides this one, which runs the rest
+        (default: the cores but one, at least 1; 0 or 1 is not the same: 1 starts
+        one worker). Results do not depend on it.
     """
 
     horizon: float = 20.0
@@ -74,6 +79,7 @@ class ReproduceSettings:
     fmt: str = "png"
     is_quick: bool = False
     fair_dir: str | None = None
+    workers: int = dataclasses.field(default_factory=lambda: max(1, (os.cpu_count() or 2) - 1))
 
     @classmethod
     def quick(cls, fmt: str = "png") -> ReproduceSettings:
@@ -91,6 +97,8 @@ class ReproduceSettings:
     def __post_init__(self) -> None:
         if self.fmt not in ("png", "svg", "pdf"):
             raise ValueError(f"unknown format {self.fmt!r}; valid values are 'png', 'svg', 'pdf'")
+        if isinstance(self.workers, bool) or not isinstance(self.workers, int) or self.workers < 0:
+            raise ValueError(f"workers must be an integer >= 0, got {self.workers!r}")
         if not 0 < self.t_w < self.horizon:
             raise ValueError(f"t_w must lie in (0, horizon = {self.horizon:g}), got {self.t_w!r}")
 
@@ -180,6 +188,39 @@ def _dedupe(runs: dict) -> tuple[dict, dict]:
 
 def _expand(sums: dict, alias: dict) -> dict:
     return {name: sums[u] for name, u in alias.items() if u in sums}
+
+
+def _toggle_job(job: tuple) -> dict:
+    unique, setting, dt, t_w = job
+    return run_summaries(unique, setting, dt=dt, t_w=t_w)[0]
+
+
+def _start_pool(workers: int, jobs: list[tuple]):
+    """Submit the toggle jobs to ``workers`` processes (None, [] if ``workers`` is 0)."""
+    if workers < 1 or not jobs:
+        return None, []
+    import concurrent.futures as cf
+    import multiprocessing as mp
+
+    pool = cf.ProcessPoolExecutor(min(workers, len(jobs)), mp_context=mp.get_context("spawn"))
+    return pool, [pool.submit(_toggle_job, j) for j in jobs]
+
+
+def _finish_pool(pool, pending: list, jobs: list[tuple], tick) -> list[tuple]:
+    """(setting, summaries) of every job: from the pool, or run here if there is none."""
+    if pool is None:
+        out = []
+        for unique, setting, dt, t_w in jobs:
+            out.append((setting, run_summaries(unique, setting, dt=dt, t_w=t_w, progress=tick)[0]))
+        return out
+    try:
+        res = []
+        for job, fut in zip(jobs, pending, strict=True):
+            res.append((job[1], fut.result()))
+            tick(f"robustness: {job[1].label}")
+        return res
+    finally:
+        pool.shutdown(cancel_futures=True)
 
 
 # --- the report ----------------------------------------------------------------------------
@@ -286,53 +327,61 @@ def reproduce(
     runs, chosen, names = _run_set(data)
     unique, alias = _dedupe(runs)
     base = st.base()
-    fig_keys = [
-        "case2/AFoFxNTSM",
-        "alpha=0.1",
-        "alpha=0.5",
-        "case1/FoFxNTSM",
-        "rms_case2/b",
-        "rms_case1/b",
-    ]
-    base_u, kept = run_summaries(
-        unique,
-        base,
-        dt=st.dt,
-        t_w=st.t_w,
-        progress=tick,
-        keep=tuple(alias[k] for k in fig_keys if k in alias),
-    )
-    base_sums = _expand(base_u, alias)
+    # the toggles run in worker processes while this one does the rest (see ``workers``)
+    jobs = [(unique, setting, st.dt, st.t_w) for setting in toggles(base)]
+    pool, pending = _start_pool(st.workers, jobs)
+    try:
+        fig_keys = [
+            "case2/AFoFxNTSM",
+            "alpha=0.1",
+            "alpha=0.5",
+            "case1/FoFxNTSM",
+            "rms_case2/b",
+            "rms_case1/b",
+        ]
+        base_u, kept = run_summaries(
+            unique,
+            base,
+            dt=st.dt,
+            t_w=st.t_w,
+            progress=tick,
+            keep=tuple(alias[k] for k in fig_keys if k in alias),
+        )
+        base_sums = _expand(base_u, alias)
+
+        # 2. the fixed-time check, its variants, and the ideal sliding motion
+        fofx = control.FoFxNTSM.paper()
+        sweeps = {f"base: step {st.sweep_dt:g} s": _sweep(st, tick, fofx, st.sweep_dt)}
+        sweeps["first sample: mean over [0, h]"] = _sweep(
+            st, tick, fofx.replace(first_sample="mean"), st.sweep_dt
+        )
+        sweeps[f"step {2 * st.sweep_dt:g} s"] = _sweep(st, tick, fofx, 2 * st.sweep_dt)
+        tick("ideal sliding motion")
+        ideal = ideal_sliding.fixed_time_study(
+            st.sweep_magnitudes,
+            horizon=max(10.0, st.sweep_horizon),
+            threshold=st.sweep_threshold / math.sqrt(3.0),
+        )
+        bounds = theory.settling_time_bound(fofx)
+
+        # 3. the readings of the unstated settings
+        atd = (unique.get(alias.get("rms_case2/b", ""), (2, control.ATDENTSM.paper())))[1]
+        rd = readings.readings_table(
+            {"AFoFxNTSM": control.AFoFxNTSM.paper(), "ATDENTSM": atd},
+            dt=st.dt,
+            horizons=(st.horizon / 2, st.horizon) if st.is_quick else readings.HORIZONS,
+            control_dts=(st.control_dt,) if st.is_quick else readings.CONTROL_DTS,
+            t_w=st.t_w,
+            progress=tick,
+        )
+
+    except BaseException:
+        if pool is not None:
+            pool.shutdown(wait=False, cancel_futures=True)
+        raise
     rerun = {}
-    for setting in toggles(base):
-        sums, _ = run_summaries(unique, setting, dt=st.dt, t_w=st.t_w, progress=tick)
+    for setting, sums in _finish_pool(pool, pending, jobs, tick):
         rerun[setting] = _expand(sums, alias)
-
-    # 2. the fixed-time check, its variants, and the ideal sliding motion
-    fofx = control.FoFxNTSM.paper()
-    sweeps = {f"base: step {st.sweep_dt:g} s": _sweep(st, tick, fofx, st.sweep_dt)}
-    sweeps["first sample: mean over [0, h]"] = _sweep(
-        st, tick, fofx.replace(first_sample="mean"), st.sweep_dt
-    )
-    sweeps[f"step {2 * st.sweep_dt:g} s"] = _sweep(st, tick, fofx, 2 * st.sweep_dt)
-    tick("ideal sliding motion")
-    ideal = ideal_sliding.fixed_time_study(
-        st.sweep_magnitudes,
-        horizon=max(10.0, st.sweep_horizon),
-        threshold=st.sweep_threshold / math.sqrt(3.0),
-    )
-    bounds = theory.settling_time_bound(fofx)
-
-    # 3. the readings of the unstated settings
-    atd = (unique.get(alias.get("rms_case2/b", ""), (2, control.ATDENTSM.paper())))[1]
-    rd = readings.readings_table(
-        {"AFoFxNTSM": control.AFoFxNTSM.paper(), "ATDENTSM": atd},
-        dt=st.dt,
-        horizons=(st.horizon / 2, st.horizon) if st.is_quick else readings.HORIZONS,
-        control_dts=(st.control_dt,) if st.is_quick else readings.CONTROL_DTS,
-        t_w=st.t_w,
-        progress=tick,
-    )
 
     # 4. the verdicts
     verdicts = []
