@@ -35,8 +35,9 @@ def pareto_figure(
         The case's fair-search data (:func:`fosmc.experiments.fair.load_fair`).
     path : Path
         Output file (its suffix sets the format); written atomically.
-    marks : list of (label, record, marker)
-        Points to mark, e.g. the paper's gains ("*") and the chosen gains ("s").
+    marks : list of (label, record, marker, controller)
+        Points to mark, e.g. the paper's gains ("*") and the chosen gains ("s"),
+        edged in the colour of ``controller``.
     title : str
         Figure title.
 
@@ -61,12 +62,12 @@ def pareto_figure(
             ax.scatter(
                 xs[order],
                 ys[order],
-                s=14,
+                s=10,
                 color=_COLORS.get(name, "C7"),
                 alpha=0.7,
                 label=f"{name} front ({xs.size} points)",
             )
-        for label, rec, marker in marks:
+        for label, rec, marker, name in marks:
             if rec is None or rec["metrics"].get("status") != "ok":
                 continue
             m = rec["metrics"]
@@ -74,10 +75,10 @@ def pareto_figure(
                 [m[x]],
                 [m["rms_steady"]],
                 marker=marker,
-                s=130,
+                s=150,
                 facecolors="none",
-                edgecolors="k",
-                linewidths=1.5,
+                edgecolors=_COLORS.get(name, "k"),
+                linewidths=2.0,
                 label=label,
                 zorder=5,
             )

@@ -428,15 +428,15 @@ def reproduce(
     for case in (1, 2):
         d = data[case]
         prop = fair.PROPOSED[case]
-        marks = [(f"{name} paper/start gains", d["paper"][name], "*") for name in d["paper"]]
+        marks = [(f"{name} paper/start gains", d["paper"][name], "*", name) for name in d["paper"]]
         spec = next(s for s in claims.COMPARATIVE if s.key == f"rms_case{case}")
         marks += [
-            (f"{spec.a} chosen (RMS claim)", chosen[spec.key]["a"], "s"),
-            (f"{spec.b} chosen (RMS claim)", chosen[spec.key]["b"], "D"),
+            (f"{spec.a} chosen (RMS claim)", chosen[spec.key]["a"], "s", spec.a),
+            (f"{spec.b} chosen (RMS claim)", chosen[spec.key]["b"], "D", spec.b),
         ]
         near = d.get("nearest_paper_rms", {}).get("ATDENTSM")
         if near:
-            marks.append(("ATDENTSM nearest to the paper's RMS row", near[0], "v"))
+            marks.append(("ATDENTSM nearest to the paper's RMS row", near[0], "v", "ATDENTSM"))
         figs[f"pareto_case{case}"] = pareto_figure(
             d,
             out / f"pareto_case{case}.{st.fmt}",
