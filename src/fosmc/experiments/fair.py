@@ -32,7 +32,10 @@ import datetime
 import json
 import math
 import multiprocessing as mp
+import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable
 from importlib import resources
@@ -559,6 +562,32 @@ def nearest_to(records: list[dict], rms_target: tuple[float, ...]) -> list[dict]
 
 
 # --- the whole job ----------------------------------------------------------------------------
+def _worker_init(parent: int) -> None:
+    """Pool initializer: leave Ctrl-C to the parent, and exit when the parent is gone.
+
+    A SIGKILL of the parent then leaves no worker behind (each polls its parent id
+    twice a second; ``parent`` is passed in, since a worker that starts after its
+    parent died would otherwise take its new parent for it), and a SIGINT to the
+    process group reaches only the parent, which terminates the pool.
+
+    Parameters
+    ----------
+    parent : int
+        The pid of the process that made the pool.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if os.getppid() != parent:
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(0.5)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, daemon=True).start()
+
+
 def _study_job(args: tuple) -> tuple[str, int, list[dict], float]:
     name, case, settings, quiet = args
     t0 = time.perf_counter()
@@ -688,7 +717,9 @@ def tune_fair(
     if workers == 1:
         results = [_study_job(j) for j in jobs]
     else:
-        with mp.get_context("spawn").Pool(min(workers, len(jobs))) as pool:
+        ctx = mp.get_context("spawn")
+        n = min(workers, len(jobs))
+        with ctx.Pool(n, initializer=_worker_init, initargs=(os.getpid(),)) as pool:
             results = pool.map(_study_job, jobs, chunksize=1)
     wall = time.perf_counter() - t0
     written = {}

@@ -202,7 +202,14 @@ def _start_pool(workers: int, jobs: list[tuple]):
     import concurrent.futures as cf
     import multiprocessing as mp
 
-    pool = cf.ProcessPoolExecutor(min(workers, len(jobs)), mp_context=mp.get_context("spawn"))
+    from .fair import _worker_init
+
+    pool = cf.ProcessPoolExecutor(
+        min(workers, len(jobs)),
+        mp_context=mp.get_context("spawn"),
+        initializer=_worker_init,
+        initargs=(os.getpid(),),
+    )
     return pool, [pool.submit(_toggle_job, j) for j in jobs]
 
 
