@@ -83,3 +83,15 @@ def test_compare_end_to_end(tmp_path):
     assert md.count("\n") == len(ALL) + 2
     csv = (tmp_path / "compare_case1.csv").read_text().splitlines()
     assert len(csv) == len(ALL) + 1 and csv[0].startswith("controller,rms_q1")
+
+
+def test_compare_reports_the_start_up_and_steady_windows():
+    rows, results = compare(2, horizon=2.0, names=["AFoFxNTSM"])
+    m = metrics.summary(results["AFoFxNTSM"])
+    r = rows[0]
+    assert r.rms_steady == m["rms_steady"] and r.chattering_steady == m["chattering_steady"]
+    assert (r.peak_torque_startup, r.peak_torque_steady) == (m["peak_tau_startup"],
+                                                              m["peak_tau_steady"])  # fmt: skip
+    assert r.peak_torque == max(r.peak_torque_startup, r.peak_torque_steady)
+    short, _ = compare(2, horizon=0.5, names=["AFoFxNTSM"])  # no steady window in 0.5 s
+    assert math.isnan(short[0].rms_steady)

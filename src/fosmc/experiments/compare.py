@@ -20,7 +20,12 @@ SETTLE = 1e-2  # rad, threshold of the settling time
 
 @dataclasses.dataclass
 class ComparisonRow:
-    """One controller's metrics (NaN where the run failed; ``status`` says why)."""
+    """One controller's metrics (NaN where the run failed; ``status`` says why).
+
+    ``rms``, ``peak_torque``, ``chattering`` and ``control_effort`` are over the
+    whole run; the ``*_startup`` and ``*_steady`` fields over [0, T_w) and
+    [T_w, T] (:data:`fosmc.metrics.T_W`; NaN if the run is not longer than T_w).
+    """
 
     controller: str
     rms: list[float]
@@ -29,10 +34,14 @@ class ComparisonRow:
     chattering: float
     control_effort: float
     status: str = "ok"
+    rms_steady: float = math.nan
+    peak_torque_startup: float = math.nan
+    peak_torque_steady: float = math.nan
+    chattering_steady: float = math.nan
 
 
 def _row(name: str, res: SimulationResult) -> ComparisonRow:
-    return ComparisonRow(
+    row = ComparisonRow(
         name,
         [float(v) for v in metrics.rms(res)],
         float(np.max(metrics.settling_time(res, SETTLE))),
@@ -40,6 +49,16 @@ def _row(name: str, res: SimulationResult) -> ComparisonRow:
         float(np.mean(metrics.chattering(res))),
         metrics.control_effort(res),
     )
+    if res.time[-1] > metrics.T_W:
+        m = metrics.summary(res)
+        row = dataclasses.replace(
+            row,
+            rms_steady=m["rms_steady"],
+            peak_torque_startup=m["peak_tau_startup"],
+            peak_torque_steady=m["peak_tau_steady"],
+            chattering_steady=m["chattering_steady"],
+        )
+    return row
 
 
 def compare(
@@ -106,14 +125,18 @@ def to_markdown(rows: list[ComparisonRow]) -> str:
         "| controller | "
         + " | ".join(f"RMS q{j + 1} (rad)" for j in range(n))
         + f" | settling to {SETTLE:g} rad (s) | peak abs(τ) (N m) | chattering (N m/s)"
-        " | effort (N² m² s) | status |"
+        " | effort (N² m² s) | steady RMS, mean (rad) | peak abs(τ) start-up / steady (N m)"
+        " | steady chattering (N m/s) | status |"
     )
-    lines = [head, "|" + "---|" * (n + 6)]
+    lines = [head, "|" + "---|" * (n + 9)]
     for r in rows:
         cells = [f"{v:.4g}" for v in r.rms]
         settle = "not within horizon" if r.settling_time == math.inf else f"{r.settling_time:.3g}"
         cells += [settle, f"{r.peak_torque:.4g}", f"{r.chattering:.4g}",
-                  f"{r.control_effort:.4g}", "ok" if r.status == "ok" else "diverged"]  # fmt: skip
+                  f"{r.control_effort:.4g}", f"{r.rms_steady:.3g}",
+                  f"{r.peak_torque_startup:.4g} / {r.peak_torque_steady:.4g}",
+                  f"{r.chattering_steady:.4g}",
+                  "ok" if r.status == "ok" else "diverged"]  # fmt: skip
         lines.append(f"| {r.controller} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -122,12 +145,14 @@ def to_csv(rows: list[ComparisonRow]) -> str:
     """The table as CSV."""
     n = len(rows[0].rms)
     cols = ["controller", *(f"rms_q{j + 1}" for j in range(n)), "settling_time",
-            "peak_torque", "chattering", "control_effort", "status"]  # fmt: skip
+            "peak_torque", "chattering", "control_effort", "rms_steady", "peak_torque_startup",
+            "peak_torque_steady", "chattering_steady", "status"]  # fmt: skip
     out = [",".join(cols)]
     for r in rows:
         vals = [r.controller, *(repr(v) for v in r.rms), repr(r.settling_time),
                 repr(r.peak_torque), repr(r.chattering), repr(r.control_effort),
-                '"' + r.status.replace('"', "'") + '"']  # fmt: skip
+                repr(r.rms_steady), repr(r.peak_torque_startup), repr(r.peak_torque_steady),
+                repr(r.chattering_steady), '"' + r.status.replace('"', "'") + '"']  # fmt: skip
         out.append(",".join(vals))
     return "\n".join(out) + "\n"
 
