@@ -180,9 +180,9 @@ class FairSettings:
             raise ValueError(f"t_w must be below the horizon {self.horizon:g}, got {self.t_w!r}")
 
 
-# The starting point of the ATDENTSM search: the gains of the earlier RMS-only search
-# (tools/tune_atdentsm.py, 2026-12-13), frozen here so that the fair search does not
-# depend on what ATDENTSM.paper() returns later.
+# The starting point of the ATDENTSM search: the gains of the earlier RMS-only random
+# search (tools/tune_atdentsm.py of 2026-12-13, since removed), frozen here so that the
+# fair search does not depend on what ATDENTSM.paper() returns later.
 ATDENTSM_START: dict[str, Any] = {
     "beta": 100.2,
     "rho": 1.458,
