@@ -89,25 +89,44 @@ def _load_robot(spec: str):
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from . import control, metrics, robots, scenarios
+    from .experiments._io import atomic_save_path, atomic_savefig, check_output_file
     from .sim import simulate
 
+    if args.robot and args.scenario is not None:
+        raise ValueError("--scenario does not apply with --robot: a URDF arm tracks a joint "
+                         "sinusoid, not one of the paper's cases")  # fmt: skip
+    # the output paths are checked before the run, not after it
+    plot = save = None
+    if args.plot:
+        from matplotlib.backend_bases import FigureCanvasBase
+
+        kinds = tuple(sorted(f".{k}" for k in FigureCanvasBase.get_supported_filetypes()))
+        plot = check_output_file(args.plot, "--plot", kinds)
+    if args.save:
+        p = Path(args.save)
+        save = check_output_file(p if p.suffix == ".npz" else p.with_suffix(p.suffix + ".npz"),
+                                 "--save")  # fmt: skip
     if args.gains:
         from .experiments.tune import gains_from_toml
 
         name, gains = gains_from_toml(args.gains)
+        if args.controller is not None and args.controller != name:
+            raise ValueError(f"--controller {args.controller} does not apply with --gains "
+                             f"{args.gains}, which is for {name}")  # fmt: skip
         ctrl = control.get(name).paper().replace(**gains)
     else:
-        ctrl = control.get(args.controller).paper()
+        ctrl = control.get(args.controller or "AFoFxNTSM").paper()
     if args.robot:
         robot = _load_robot(args.robot)
         sc = scenarios.joint_sinusoid(robot.n_dof, horizon=args.horizon)
     else:
         robot = robots.Puma560()
-        sc = scenarios.paper_case(args.scenario, args.horizon)
+        sc = scenarios.paper_case(2 if args.scenario is None else args.scenario, args.horizon)
     res = simulate(robot, ctrl, sc, dt=args.dt, control_dt=args.control_dt)
     fmt = lambda a: "  ".join(f"{v:.4g}" for v in np.atleast_1d(a))  # noqa: E731
     label = robot.name if args.robot else "the AKB PUMA 560"
-    print(f"{ctrl.name} on {label}, {sc.name}, horizon {args.horizon:g} s, "
+    which = f"{ctrl.name} (gains from {args.gains})" if args.gains else f"{ctrl.name} (.paper())"
+    print(f"{which} on {label}, {sc.name}, horizon {args.horizon:g} s, "
           f"dt {args.dt:g} s, control_dt {args.control_dt:g} s")  # fmt: skip
     print(f"RMS error (rad)          : {fmt(metrics.rms(res))}")
     print(f"settling |e| < 1e-2 (s)  : {fmt(metrics.settling_time(res, 1e-2))}")
@@ -116,39 +135,52 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     print(f"control effort (N^2m^2 s): {metrics.control_effort(res):.4g}")
     if res.gains.size and np.any(res.gains):
         print(f"final estimates          : {fmt(res.gains[-1])}")
-    if args.save:
-        print(f"saved {res.save(args.save)}")
-    if args.plot:
+    if save is not None:
+        print(f"saved {atomic_save_path(save, res.save)}")
+    if plot is not None:
+        import matplotlib.pyplot as plt
+
         from .plots import plot_result
 
         fig = plot_result(res)
-        fig.savefig(args.plot, dpi=120)
-        print(f"wrote {args.plot}")
+        atomic_savefig(fig, plot, dpi=120)
+        plt.close(fig)
+        print(f"wrote {plot}")
     return 0
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    from .experiments._io import check_output_dir
     from .experiments.compare import compare, to_markdown, write_comparison
 
     def progress(name: str) -> None:
         if not args.quiet:
             print(f"  running {name} ...", file=sys.stderr, flush=True)
 
+    check_output_dir(args.out, "--out")  # before the run, not after it
+    case = 2 if args.scenario is None else args.scenario
     robot, overrides = None, None
+    where = f"Case {case}, AKB PUMA 560"
     if args.robot:
         robot = _load_robot(args.robot)
+        if robot.n_dof != 3 and args.scenario is not None:
+            raise ValueError(f"--scenario does not apply with --robot {args.robot}: an arm of "
+                             f"{robot.n_dof} joints tracks a joint sinusoid, not one of the "
+                             "paper's cases")  # fmt: skip
+        where = (f"Case {case}, {robot.name}" if robot.n_dof == 3
+                 else f"{robot.name} ({robot.n_dof} joints), joint sinusoid")  # fmt: skip
         # ATDENTSM's tuned M̄ is for the PUMA; elsewhere use half the smallest diagonal inertia
         m = float(np.min(np.diag(robot.mass_matrix(np.zeros(robot.n_dof))))) / 2
         overrides = {"ATDENTSM": {"mbar": (m,)}}
-    rows, results = compare(args.scenario, horizon=args.horizon, dt=args.dt,
+    rows, results = compare(case, horizon=args.horizon, dt=args.dt,
                             control_dt=args.control_dt, progress=progress, robot=robot,
                             overrides=overrides)  # fmt: skip
     print(
-        f"Case {args.scenario}, AKB PUMA 560, horizon {args.horizon:g} s, dt {args.dt:g} s, "
+        f"{where}, horizon {args.horizon:g} s, dt {args.dt:g} s, "
         f"control_dt {args.control_dt:g} s; every controller at its .paper() gains\n"
     )
     print(to_markdown(rows))
-    for p in write_comparison(rows, results, args.out, args.scenario):
+    for p in write_comparison(rows, results, args.out, case):
         print(f"wrote {p}")
     return 0
 
@@ -199,48 +231,89 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .experiments._io import check_output_dir
     from .experiments.sweep import load_sweep, read_rows, run_sweep, summarize
 
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    if args.workers is not None and args.scheduler not in (None, "local", "serial"):
+        raise ValueError("--workers does not apply with --scheduler ADDRESS: the cluster's "
+                         "workers are its own")  # fmt: skip
     sw = load_sweep(args.config)
     out = args.out or f"fosmc-sweep-{Path(args.config).stem}"
-    _writable(out)
+    check_output_dir(out, "--out")
     bar = None
-    if not args.quiet:
-        from tqdm import tqdm
-
-        bar = tqdm(total=sw.n_runs, desc="fosmc sweep", unit="run", file=sys.stderr)
 
     def progress(done: int, total: int) -> None:
-        if bar is not None:
-            bar.update(done - bar.n)
+        nonlocal bar
+        if args.quiet:
+            return
+        if bar is None:
+            from tqdm import tqdm
+
+            bar = tqdm(total=total, initial=done, desc="fosmc sweep", unit="run",
+                       file=sys.stderr)  # fmt: skip
+        bar.update(done - bar.n)
+
+    def log(msg: str) -> None:
+        print(msg, file=sys.stderr, flush=True)
 
     try:
         table = run_sweep(sw, out, scheduler=args.scheduler, workers=args.workers,
-                          save_traces=args.save_traces, progress=progress)  # fmt: skip
+                          save_traces=args.save_traces, progress=progress,
+                          restart=args.restart, log=log)  # fmt: skip
     finally:
         if bar is not None:
             bar.close()
-    print(summarize(read_rows(out)))
+    print(summarize(read_rows(out, sw, warn=False)))
     print(f"wrote {table}")
     return 0
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:
-    from .experiments.tune import tune
+    from .experiments._io import check_output_dir
+    from .experiments.sweep import require
 
-    try:
-        import optuna  # noqa: F401
-    except ImportError:
-        raise OSError("fosmc tune needs Optuna: pip install 'fosmc[tune]'") from None
-
+    require("optuna", "tune", "fosmc tune")
+    if args.trials is not None and args.trials < 1:
+        raise ValueError(f"--trials must be >= 1, got {args.trials}")
+    if args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
     if args.fair:
+        if args.restart:
+            raise ValueError("--restart does not apply with --fair")
+        args.case = [1, 2] if args.case is None else args.case
         return _cmd_tune_fair(args)
+    if args.case is not None:
+        raise ValueError("--case applies to --fair only; a CONFIG.toml sets [scenario] case")
     if args.config is None:
         raise ValueError("fosmc tune needs a CONFIG.toml, or --fair for the fair search")
+    from .experiments.tune import tune
+
     out = args.out or f"fosmc-tune-{Path(args.config).stem}"
-    _writable(out)
-    report = tune(args.config, out, trials=args.trials, workers=args.workers,
-                  quiet=args.quiet)  # fmt: skip
+    check_output_dir(out, "--out")
+    bar = None
+
+    def progress(done: int, total: int) -> None:
+        nonlocal bar
+        if args.quiet:
+            return
+        if bar is None:
+            from tqdm import tqdm
+
+            bar = tqdm(total=total, initial=done, desc="fosmc tune", unit="trial",
+                       file=sys.stderr)  # fmt: skip
+        bar.update(done - bar.n)
+
+    def log(msg: str) -> None:
+        print(msg, file=sys.stderr, flush=True)
+
+    try:
+        report = tune(args.config, out, trials=args.trials, workers=args.workers,
+                      restart=args.restart, progress=progress, log=log)  # fmt: skip
+    finally:
+        if bar is not None:
+            bar.close()
     print(report)
     return 0
 
@@ -280,21 +353,31 @@ def _cmd_bounds(args: argparse.Namespace) -> int:
 
 
 def _cmd_cache(args: argparse.Namespace) -> int:
-    import shutil
-
     from .sim import _loop
 
     folder = _loop.cache_dir()
     if folder is None:
         print("the loop cache is off (FOSMC_CACHE_DIR)")
         return 0
-    loops = sorted(folder.glob("loops-*/fosmc_loop_*.py"))
-    size = sum(f.stat().st_size for f in folder.rglob("*") if f.is_file()) if folder.exists() else 0
-    print(f"loop cache: {folder} ({len(loops)} loops, {size / 1e6:.1f} MB)")
-    if args.clear and folder.exists():
-        for sub in folder.glob("loops-*"):
-            shutil.rmtree(sub)
-        print("cleared")
+    loops, size = _loop.cache_size(folder)
+    problem = _loop.unsafe(folder) if folder.exists() else None
+    note = f"; not used: {problem}" if problem else ""
+    print(f"loop cache: {folder} ({loops} loops, {size / 1e6:.1f} MB){note}")
+    if not args.clear:
+        return 0
+    if not folder.exists():
+        print("nothing to clear: the folder does not exist")
+        return 0
+    n_folders, n_loops, n_bytes, errors = _loop.clear_cache(folder)
+    if n_folders:
+        print(f"cleared: removed {n_folders} folder(s) ({n_loops} loops, "
+              f"{n_bytes / 1e6:.1f} MB) from {folder}")  # fmt: skip
+    elif not errors:
+        print(f"cleared: nothing to remove in {folder}")
+    if errors:
+        shown = "; ".join(errors[:3]) + (f"; and {len(errors) - 3} more" if len(errors) > 3 else "")
+        print(f"fosmc: error: could not remove {len(errors)} path(s): {shown}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -312,8 +395,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--tol", type=float, default=1e-8, help="kernel tolerance (default 1e-8)")
     s.set_defaults(func=_cmd_soe)
     m = sub.add_parser("simulate", help="run one closed loop on the AKB PUMA 560")
-    m.add_argument("--controller", default="AFoFxNTSM", help="a registered controller")
-    m.add_argument("--scenario", type=int, choices=(1, 2), default=2, help="paper case")
+    m.add_argument("--controller", help="a registered controller (default AFoFxNTSM)")
+    m.add_argument("--scenario", type=int, choices=(1, 2), help="paper case (default 2); not "
+                   "with --robot")  # fmt: skip
     m.add_argument("--robot", metavar="URDF", help="a URDF file (or puma560, ur5, panda); "
                    "it then tracks a joint sinusoid")  # fmt: skip
     m.add_argument("--dt", type=float, default=1e-4, help="plant step, s (default 1e-4)")
@@ -325,7 +409,8 @@ def build_parser() -> argparse.ArgumentParser:
                    "(e.g. the best_gains.toml of fosmc tune)")  # fmt: skip
     m.set_defaults(func=_cmd_simulate)
     c = sub.add_parser("compare", help="every controller on the same case, one table")
-    c.add_argument("--scenario", type=int, choices=(1, 2), default=2, help="paper case")
+    c.add_argument("--scenario", type=int, choices=(1, 2), help="paper case (default 2); not "
+                   "with a --robot of other than 3 joints")  # fmt: skip
     c.add_argument("--out", default="fosmc-compare", help="output folder")
     c.add_argument("--horizon", type=float, default=20.0, help="horizon, s (default 20)")
     c.add_argument("--dt", type=float, default=1e-4, help="plant step, s (default 1e-4)")
@@ -348,6 +433,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--workers", type=int, help="processes (default: all cores)")
     w.add_argument("--save-traces", action="store_true", help="store every run's time series")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
+    w.add_argument("--restart", action="store_true", help="discard the runs in --out (of "
+                   "whatever sweep) and start over")  # fmt: skip
     w.set_defaults(func=_cmd_sweep)
     t = sub.add_parser("tune", help="search gains with Optuna (resumable)")
     t.add_argument("config", nargs="?", help="the TOML description ([tune] and random [axes])")
@@ -357,8 +444,10 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--quiet", action="store_true", help="no progress output")
     t.add_argument("--fair", action="store_true", help="the fair multi-objective search of "
                    "every compared controller (fosmc.experiments.fair), no CONFIG")  # fmt: skip
-    t.add_argument("--case", type=int, nargs="+", choices=(1, 2), default=[1, 2],
+    t.add_argument("--case", type=int, nargs="+", choices=(1, 2),
                    help="with --fair: the paper's cases to search (default 1 2)")  # fmt: skip
+    t.add_argument("--restart", action="store_true", help="discard the study in --out and "
+                   "start over")  # fmt: skip
     t.set_defaults(func=_cmd_tune)
     b = sub.add_parser("bounds", help="the paper's fixed-time settling bounds")
     b.add_argument("--controller", default="AFoFxNTSM", help="FoFxNTSM or AFoFxNTSM")
@@ -371,11 +460,52 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``fosmc`` command; returns the exit status."""
+    """Entry point of the ``fosmc`` command; returns the exit status.
+
+    Errors are one line on stderr with status 2 (1 for a partial ``cache
+    --clear``); Ctrl-C prints one line and gives 130; a closed stdout (``fosmc
+    simulate | head -1``) ends the command quietly with status 0.
+    """
+    import os
+    import warnings
+
     parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    for i in range(len(argv) - 1):  # "--dt -1e-4": argparse takes -1e-4 for an option
+        tok, nxt = argv[i], argv[i + 1]
+        if tok.startswith("--") and "=" not in tok and nxt.startswith("-") and len(nxt) > 1:
+            try:
+                float(nxt)
+            except ValueError:
+                continue
+            argv[i], argv[i + 1] = f"{tok}={nxt}", ""
+    args = parser.parse_args([a for a in argv if a != ""])
+
+    def one_line(message, category, filename, lineno, file=None, line=None) -> None:
+        print(f"fosmc: warning: {message}", file=file or sys.stderr, flush=True)
+
+    warnings.showwarning = one_line
     try:
         return int(args.func(args))
+    except KeyboardInterrupt:
+        resumable = args.command in ("sweep", "tune", "reproduce")
+        msg = "interrupted; run the same command to resume" if resumable else "interrupted"
+        print(msg, file=sys.stderr, flush=True)
+        return 130
+    except BrokenPipeError:  # the reader went away: stop quietly, and let exit not flush again
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
+    except ImportError as exc:
+        extra = {"pinocchio": "urdf", "example_robot_data": "urdf", "distributed": "dist",
+                 "dask": "dist", "pyarrow": "dist", "optuna": "tune"}.get(
+                     (exc.name or "").split(".")[0])  # fmt: skip
+        if extra:
+            print(f"fosmc: error: fosmc {args.command} needs the optional dependency "
+                  f"{exc.name!r}: pip install 'fosmc[{extra}]'", file=sys.stderr)  # fmt: skip
+        else:
+            print(f"fosmc: error: cannot import {exc.name or 'a module'}: {exc}", file=sys.stderr)
+        return 2
     except (ValueError, OSError, RuntimeError) as exc:  # URDFError is a ValueError
         print(f"fosmc: error: {exc}", file=sys.stderr)
         return 2

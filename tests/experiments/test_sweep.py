@@ -142,7 +142,7 @@ def test_resume_after_sigkill(tmp_path):
 
     table = pq.read_table(out / "results.parquet").to_pydict()
     assert sorted(table["index"]) == list(range(24))
-    assert all(json.loads((out / "runs" / f"run-{i:06d}.json").read_text())["index"] == i
+    assert all(json.loads((out / "runs" / f"run-{i:06d}.json").read_text())["row"]["index"] == i
                for i in range(24))  # fmt: skip
 
 

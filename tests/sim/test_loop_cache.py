@@ -7,6 +7,7 @@ import sys
 import time
 
 import numpy as np
+import pytest
 
 import fosmc
 from fosmc import control, robots, scenarios
@@ -83,7 +84,9 @@ def test_a_module_edited_by_hand_is_not_used(tmp_path):
     assert loop.py_func.__module__ == path.stem
     path.write_text(path.read_text() + "\n# edited\n")
     del sys.modules[path.stem]
-    assert _loop._generated_loop(kernels, tmp_path).py_func.__module__ == "fosmc.sim._loop"
+    with pytest.warns(_loop.LoopCacheWarning, match="not the module fosmc generates"):
+        loop = _loop._generated_loop(kernels, tmp_path)
+    assert loop.py_func.__module__ == "fosmc.sim._loop"
 
 
 def test_prune_keeps_the_newest_source_folders(tmp_path):

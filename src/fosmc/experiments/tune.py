@@ -4,57 +4,104 @@ The search space is the sweep file's ``[axes]``: a random axis
 ``{ low, high, log }`` is a float parameter, a grid axis a categorical one.
 Each trial simulates the configured case on the *nominal* plant (no
 parameter perturbation, no initial offset; the Monte Carlo belongs to
-``fosmc sweep``) and scores
+``fosmc sweep``, so a tune file has no ``[sweep]`` section and no
+``robot.perturbation``, ``scenario.disturbance_scale``,
+``scenario.uncertainty_scale`` or ``scenario.initial_error``) and scores
 
     J = w_rms · mean_i RMS_i + w_chattering · mean_i chattering_i + w_effort · effort
 
-with the weights of ``[tune] weights`` (default rms = 1, others 0). The
-base gains (``.paper()`` with ``[controller] gains``) are scored first, so the
-report can say whether the search improved on them.
+with the weights of ``[tune] weights`` (default rms = 1, others 0; each
+finite and >= 0, at least one > 0). A robot with other than 3 joints tracks
+a joint sinusoid, as in a sweep. The base gains (``.paper()`` with
+``[controller] gains``) are scored first, so the report can say whether the
+search improved on them (and a configuration that cannot run fails before
+the study starts).
 
 ``[tune]`` keys: ``trials`` (default 30), ``weights``, ``study`` (name, default
 "fosmc"), ``seed`` (default 0). The study lives in ``out/tune.db``: running
-the same command again continues it up to ``trials`` finished trials.
+the same command again continues it up to ``trials`` completed trials, never
+more. ``out/tune.json`` holds the fingerprint of the resolved configuration
+(all but ``trials``): a different one is refused unless ``restart``. A lock
+keeps a second tune out of the folder; workers ignore Ctrl-C (the parent
+stops them) and die with their parent; a trial cut short is marked failed
+and does not count.
 """
 
 from __future__ import annotations
 
+import contextlib
+import json
 import math
 import multiprocessing as mp
+import os
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from .. import control, metrics, scenarios
 from ..sim import SimulationDiverged, simulate
-from ._io import atomic_savefig, atomic_write_text
-from .sweep import ConfigError, RunSpec, Sweep, _robot, load_sweep, read_toml
+from ._io import atomic_savefig, atomic_write_text, folder_lock
+from .sweep import (
+    ConfigError,
+    RunSpec,
+    Sweep,
+    _is_real,
+    _proc_start,
+    _robot,
+    check_fingerprint,
+    check_gains,
+    config_dict,
+    describe,
+    from_dict,
+    read_toml,
+    require,
+    sigint_blocked,
+    stop_processes,
+    worker_init,
+)
 
-__all__ = ["objective_value", "tune"]
+__all__ = ["gains_from_toml", "objective_value", "tune"]
 
 WEIGHTS = ("rms", "chattering", "effort")
+PENALTY = 1e9  # the objective stored for a trial whose run diverged or whose gains are invalid
+OUTPUTS = ("best_gains.toml", "trials.csv", "history.png")
+
+
+def _tune_options(data: dict, src: str) -> dict:
+    """The checked ``[tune]`` section."""
+    t = data.get("tune", {})
+    w = t.get("weights", {})
+    if not isinstance(w, dict):
+        raise ConfigError(src, "tune.weights", "must be a table, e.g. { rms = 1.0 }")
+    for k, v in w.items():
+        if k not in WEIGHTS:
+            raise ConfigError(src, f"tune.weights.{k}",
+                              f"unknown weight; valid are {', '.join(WEIGHTS)}")  # fmt: skip
+        if not _is_real(v) or not math.isfinite(v) or v < 0:
+            raise ConfigError(src, f"tune.weights.{k}",
+                              f"must be a finite number >= 0, got {describe(v)}")  # fmt: skip
+    weights = {"rms": 1.0, "chattering": 0.0, "effort": 0.0} | {k: float(v) for k, v in w.items()}
+    if not any(v > 0 for v in weights.values()):
+        raise ConfigError(src, "tune.weights", "every weight is 0, so every trial would score 0: "
+                          "give at least one weight > 0")  # fmt: skip
+    trials = t.get("trials", 30)
+    if not isinstance(trials, int) or isinstance(trials, bool) or trials < 1:
+        raise ConfigError(src, "tune.trials", f"must be an integer >= 1, got {describe(trials)}")
+    study = t.get("study", "fosmc")
+    if not isinstance(study, str) or not study:
+        raise ConfigError(src, "tune.study", f"must be a non-empty string, got {describe(study)}")
+    seed = t.get("seed", 0)
+    if not isinstance(seed, int) or isinstance(seed, bool) or not 0 <= seed < 2**31:
+        raise ConfigError(src, "tune.seed", f"must be an integer in [0, 2**31), got "
+                          f"{describe(seed)}")  # fmt: skip
+    return {"trials": trials, "weights": weights, "study": study, "seed": seed}
 
 
 def _tune_section(path: Path) -> dict:
-    t = read_toml(path).get("tune", {})
-    w = t.get("weights", {})
-    if not isinstance(w, dict):
-        raise ConfigError(str(path), "tune.weights", "must be a table, e.g. { rms = 1.0 }")
-    for k, v in w.items():
-        if k not in WEIGHTS:
-            raise ConfigError(str(path), f"tune.weights.{k}",
-                              f"unknown weight; valid are {', '.join(WEIGHTS)}")  # fmt: skip
-        if isinstance(v, bool) or not isinstance(v, int | float) or v < 0:
-            raise ConfigError(str(path), f"tune.weights.{k}", f"must be a number >= 0, got {v!r}")
-    trials = t.get("trials", 30)
-    if not isinstance(trials, int) or isinstance(trials, bool) or trials < 1:
-        raise ConfigError(str(path), "tune.trials", f"must be an integer >= 1, got {trials!r}")
-    return {
-        "trials": trials,
-        "weights": {"rms": 1.0, "chattering": 0.0, "effort": 0.0} | w,
-        "study": str(t.get("study", "fosmc")),
-        "seed": int(t.get("seed", 0)),
-    }
+    """The checked ``[tune]`` section of the file at ``path``."""
+    return _tune_options(read_toml(path), str(path))
 
 
 def objective_value(sw: Sweep, gains: dict, weights: dict) -> float:
@@ -65,7 +112,10 @@ def objective_value(sw: Sweep, gains: dict, weights: dict) -> float:
         return math.inf
     spec = RunSpec(0, 0, gains, [1.0] * 23, [1.0] * 3, [1.0] * 5, 1.0, 1.0, [0.0] * 3)
     plant, nominal = _robot(sw, spec)
-    sc = scenarios.paper_case(sw.case, sw.horizon)
+    if plant.n_dof == 3:
+        sc = scenarios.paper_case(sw.case, sw.horizon)
+    else:  # another arm: a joint sinusoid, as in a sweep
+        sc = scenarios.joint_sinusoid(plant.n_dof, horizon=sw.horizon)
     try:
         res = simulate(plant, ctrl, sc, dt=sw.dt, control_dt=sw.control_dt, nominal=nominal,
                        q_bound=sw.q_bound)  # fmt: skip
@@ -86,24 +136,124 @@ def _suggest(trial, sw: Sweep) -> dict:
     return gains
 
 
-def _worker(config: str, storage: str, study_name: str, n_trials: int, seed: int,
-            weights: dict) -> None:  # fmt: skip
+class _Budget:
+    """The trials left to start, shared by the workers (a plain count in one process)."""
+
+    def __init__(self, n: int, shared=None, done=None):
+        self.n, self.shared, self.done_shared, self.done = n, shared, done, 0
+
+    def take(self) -> bool:
+        if self.shared is None:
+            if self.n <= 0:
+                return False
+            self.n -= 1
+            return True
+        with self.shared.get_lock():
+            if self.shared.value <= 0:
+                return False
+            self.shared.value -= 1
+            return True
+
+    def finished(self) -> None:
+        self.done += 1
+        if self.done_shared is not None:
+            with self.done_shared.get_lock():
+                self.done_shared.value += 1
+
+
+def _storage(url: str):
+    import optuna
+
+    return optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 60}})
+
+
+def _optimize(sw: Sweep, url: str, study_name: str, seed: int, weights: dict, budget: _Budget,
+              on_trial: Callable[[], None] | None = None) -> None:  # fmt: skip
+    """Ask, score and tell trials while the budget lasts; a trial cut short is marked failed."""
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    sw = load_sweep(config)
     sampler = optuna.samplers.TPESampler(seed=seed)
-    study = optuna.load_study(study_name=study_name, storage=storage, sampler=sampler)
+    study = optuna.load_study(study_name=study_name, storage=_storage(url), sampler=sampler)
+    while budget.take():
+        trial = study.ask()
+        try:
+            v = objective_value(sw, _suggest(trial, sw), weights)
+        except BaseException:
+            with contextlib.suppress(Exception):
+                study.tell(trial, state=optuna.trial.TrialState.FAIL)
+            raise
+        study.tell(trial, v if math.isfinite(v) else PENALTY)
+        budget.finished()
+        if on_trial is not None:
+            on_trial()
 
-    def objective(trial):
-        v = objective_value(sw, _suggest(trial, sw), weights)
-        return v if math.isfinite(v) else 1e9
 
-    study.optimize(objective, n_trials=n_trials)
+def _worker(sw: Sweep, url: str, study_name: str, seed: int, weights: dict, left, done, errors,
+            parent: int, start: str | None) -> None:  # fmt: skip
+    """A tuning worker process: dies with its parent, reports an error in one line."""
+    import sys
+
+    worker_init(parent, start)
+    try:
+        _optimize(sw, url, study_name, seed, weights, _Budget(0, left, done))
+    except Exception as exc:
+        errors.put(f"{type(exc).__name__}: {exc}")
+        sys.exit(1)
 
 
-def tune(config: str | Path, out: str | Path, *, trials: int | None = None, workers: int = 1,
-         quiet: bool = False) -> str:  # fmt: skip
+def _fail_running(study) -> None:
+    """Mark the study's RUNNING trials failed (under the folder's lock, they are stale)."""
+    import optuna
+
+    for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
+        with contextlib.suppress(Exception):
+            study.tell(t.number, state=optuna.trial.TrialState.FAIL)
+
+
+def _parallel(sw, url, opts, seeds, remaining, progress_tick) -> None:
+    ctx = mp.get_context("spawn")
+    left, done, errors = ctx.Value("q", remaining), ctx.Value("q", 0), ctx.SimpleQueue()
+    me, start = os.getpid(), _proc_start(os.getpid())
+    procs = [ctx.Process(target=_worker, args=(sw, url, opts["study"], s, opts["weights"], left,
+                                               done, errors, me, start), daemon=True)
+             for s in seeds]  # fmt: skip
+    try:
+        with sigint_blocked():
+            for p in procs:
+                p.start()
+        seen = 0
+        while True:
+            if done.value != seen:
+                seen = done.value
+                progress_tick(seen)
+            failed = [p for p in procs if p.exitcode not in (None, 0)]
+            if failed:
+                msgs = []
+                while not errors.empty():
+                    msgs.append(errors.get())
+                why = msgs[0] if msgs else f"exit code {failed[0].exitcode}"
+                raise RuntimeError(f"a tuning worker failed: {why}")
+            if all(p.exitcode is not None for p in procs):
+                break
+            next(p for p in procs if p.exitcode is None).join(0.2)
+        if done.value != seen:
+            progress_tick(done.value)
+    finally:
+        stop_processes([p for p in procs if p.pid is not None])
+
+
+def tune(
+    config: str | Path,
+    out: str | Path,
+    *,
+    trials: int | None = None,
+    workers: int = 1,
+    quiet: bool = False,
+    restart: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    log: Callable[[str], None] | None = None,
+) -> str:
     """Run (or continue) the study; write ``best_gains.toml``, ``trials.csv``, ``history.png``.
 
     Parameters
@@ -111,57 +261,104 @@ def tune(config: str | Path, out: str | Path, *, trials: int | None = None, work
     config : path
         The TOML file (a sweep file with a ``[tune]`` section and ``[axes]``).
     out : path
-        Output folder; holds ``tune.db``, the study's storage.
+        Output folder; holds ``tune.db``, the study's storage, and ``tune.json``.
     trials : int, optional
-        Total trials to reach (overrides ``[tune] trials``).
+        Total completed trials to reach, >= 1 (overrides ``[tune] trials``).
     workers : int
-        Parallel processes sharing the storage.
+        Parallel processes sharing the storage, >= 1.
     quiet : bool
-        Less output.
+        Kept for compatibility; progress goes to ``progress``.
+    restart : bool
+        Discard the folder's study and outputs and start over.
+    progress : callable, optional
+        ``progress(done, total)`` at the start and after each trial.
+    log : callable, optional
+        Receives one-line notes (how many trials a resumed study had done).
 
     Returns
     -------
     str
         A short report: base objective, best objective, whether it improved, best gains.
-    """
-    import optuna
 
+    Raises
+    ------
+    ConfigError
+        If the file is invalid (named key), or its base gains cannot run.
+    ConfigChangedError
+        If ``out`` holds a study of another configuration (and not ``restart``).
+    FolderBusyError
+        If another tune is running into ``out``.
+    MissingExtraError
+        Without Optuna (the ``tune`` extra).
+    RuntimeError
+        If a worker fails, or no trial gave a finite objective (then
+        ``best_gains.toml`` is not written).
+    """
+    del quiet
+    if trials is not None and (not isinstance(trials, int) or isinstance(trials, bool)
+                               or trials < 1):  # fmt: skip
+        raise ValueError(f"trials must be an integer >= 1, got {trials!r}")
+    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
+        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    optuna = require("optuna", "tune", "fosmc tune")
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     config = Path(config)
-    sw = load_sweep(config)
+    src = str(config)
+    data = read_toml(config)
+    sw = from_dict(data, src, "tune")
     if not (sw.random or sw.grid):
-        raise ConfigError(str(config), "axes", "tuning needs at least one axis to search")
-    opts = _tune_section(config)
+        raise ConfigError(src, "axes", "tuning needs at least one axis to search")
+    opts = _tune_options(data, src)
     total = trials or opts["trials"]
+    base = objective_value(sw, dict(sw.gains), opts["weights"])  # fails early on a bad config
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    storage = f"sqlite:///{(out / 'tune.db').resolve()}"
-    study = optuna.create_study(study_name=opts["study"], storage=storage,
-                                direction="minimize", load_if_exists=True)  # fmt: skip
-    finished = [t for t in study.trials if t.state.is_finished()]
-    remaining = max(total - len(finished), 0)
-    if remaining:
-        per = [remaining // workers + (1 if i < remaining % workers else 0) for i in range(workers)]
-        seeds = [opts["seed"] + 1000 * len(finished) + i for i in range(workers)]
-        if workers == 1:
-            _worker(str(config), storage, opts["study"], per[0], seeds[0], opts["weights"])
-        else:
-            ctx = mp.get_context("spawn")
-            procs = [ctx.Process(target=_worker, args=(str(config), storage, opts["study"], n, s,
-                                                       opts["weights"]))
-                     for n, s in zip(per, seeds, strict=True) if n > 0]  # fmt: skip
-            for p in procs:
-                p.start()
-            for p in procs:
-                p.join()
-                if p.exitcode != 0:
-                    raise RuntimeError(f"a tuning worker failed with exit code {p.exitcode}")
-    study = optuna.load_study(study_name=opts["study"], storage=storage)
-    done = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
-    base = objective_value(sw, dict(sw.gains), opts["weights"])
-    best = study.best_trial
-    best_gains = dict(sw.gains) | best.params
-    _write_outputs(out, sw, done, best_gains, base)
+    with folder_lock(out, "fosmc tune"):
+        db = out / "tune.db"
+        if restart:
+            for name in ("tune.db", "tune.json", *OUTPUTS):
+                (out / name).unlink(missing_ok=True)
+        fingerprint_data = {"sweep": config_dict(sw),
+                            "tune": {k: opts[k] for k in ("weights", "study", "seed")}}  # fmt: skip
+        check_fingerprint(out, "tune", fingerprint_data, db.exists(), "trials")
+        url = f"sqlite:///{db.resolve()}"
+        study = optuna.create_study(study_name=opts["study"], storage=_storage(url),
+                                    direction="minimize", load_if_exists=True)  # fmt: skip
+        _fail_running(study)
+        complete = optuna.trial.TrialState.COMPLETE
+        n0 = len(study.get_trials(deepcopy=False, states=(complete,)))
+        finished = [t for t in study.get_trials(deepcopy=False) if t.state.is_finished()]
+        remaining = max(total - n0, 0)
+        if n0 and log is not None:
+            log(f"resuming: {n0} of {total} trials already done in {db}")
+        if progress:
+            progress(min(n0, total), total)
+
+        def tick(k: int) -> None:
+            if progress:
+                progress(n0 + k, total)
+
+        seeds = [opts["seed"] + 1000 * len(finished) + i for i in range(min(workers, remaining))]
+        try:
+            if remaining and workers == 1:
+                budget = _Budget(remaining)
+                _optimize(sw, url, opts["study"], seeds[0], opts["weights"], budget,
+                          on_trial=lambda: tick(budget.done))  # fmt: skip
+            elif remaining:
+                _parallel(sw, url, opts, seeds, remaining, tick)
+        finally:
+            _fail_running(study)
+        done = study.get_trials(deepcopy=False, states=(complete,))
+        scored = [t for t in done if t.value < PENALTY]
+        best = min(scored, key=_value) if scored else None
+        best_gains = dict(sw.gains) | (best.params if best is not None else {})
+        _write_outputs(out, sw, done, best_gains, base, write_gains=best is not None)
+        if best is None:
+            raise RuntimeError(
+                f"none of the {len(done)} trials gave a finite objective (every run diverged or "
+                f"its gains were invalid), so {out / 'best_gains.toml'} is not written; "
+                f"{out / 'trials.csv'} lists them: widen or move the [axes]"
+            )
     improved = best.value < base
     lines = [
         f"{len(done)} trials in {out / 'tune.db'} (study {opts['study']!r})",
@@ -175,9 +372,13 @@ def tune(config: str | Path, out: str | Path, *, trials: int | None = None, work
     return "\n".join(lines)
 
 
+def _value(t) -> tuple[float, int]:
+    return (t.value, t.number)
+
+
 def _toml_value(v) -> str:
     if isinstance(v, str):
-        return f'"{v}"'
+        return json.dumps(v)  # a TOML basic string
     if isinstance(v, list | tuple):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     if isinstance(v, bool):
@@ -185,17 +386,21 @@ def _toml_value(v) -> str:
     return repr(float(v)) if isinstance(v, float) else repr(v)
 
 
-def _write_outputs(out: Path, sw: Sweep, done, best_gains: dict, base: float) -> None:
+def _write_outputs(out: Path, sw: Sweep, done, best_gains: dict, base: float,
+                   write_gains: bool = True) -> None:  # fmt: skip
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    toml = [f"# best gains of `fosmc tune`; use with `fosmc simulate --gains {out.name}/"
-            "best_gains.toml`", "[controller]", f'name = "{sw.controller}"',
-            "", "[controller.gains]"]  # fmt: skip
-    toml += [f"{k} = {_toml_value(v)}" for k, v in best_gains.items()]
-    atomic_write_text(out / "best_gains.toml", "\n".join(toml) + "\n")
+    if write_gains:
+        toml = [f"# best gains of `fosmc tune`; use with `fosmc simulate --gains {out.name}/"
+                "best_gains.toml`", "[controller]", f"name = {_toml_value(sw.controller)}",
+                "", "[controller.gains]"]  # fmt: skip
+        toml += [f"{k} = {_toml_value(v)}" for k, v in best_gains.items()]
+        atomic_write_text(out / "best_gains.toml", "\n".join(toml) + "\n")
+    else:
+        (out / "best_gains.toml").unlink(missing_ok=True)
     keys = sorted({k for t in done for k in t.params})
     rows = ["trial,objective," + ",".join(keys)]
     rows += [f"{t.number},{t.value!r}," + ",".join(repr(t.params.get(k, "")) for k in keys)
@@ -216,11 +421,44 @@ def _write_outputs(out: Path, sw: Sweep, done, best_gains: dict, base: float) ->
     plt.close(fig)
 
 
-def gains_from_toml(path: str | Path) -> tuple[str, dict]:
-    """Read a ``[controller]`` name and ``[controller.gains]`` table (``best_gains.toml``)."""
+def gains_from_toml(path: str | Path) -> tuple[str, dict[str, Any]]:
+    """Read a gains file: ``[controller]`` ``name`` and ``[controller.gains]``.
+
+    This is the layout of the ``best_gains.toml`` that :func:`tune` writes.
+
+    Nothing else may be in the file. Each gain must be one of the
+    controller's, of the type of its ``.paper()`` value (a number is never a
+    boolean or a string) and in its range.
+
+    Returns
+    -------
+    name, gains
+        The controller's name and its gains (numbers as floats).
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, the key path (``controller.gains.delta4``) and the
+        expected type or range.
+    """
     path = Path(path)
+    src = str(path)
     data = read_toml(path)
-    ctrl = data.get("controller", {})
+    for sec in data:
+        if sec != "controller":
+            raise ConfigError(src, sec, "unknown section; a gains file has only [controller] "
+                              "(with name) and [controller.gains]")  # fmt: skip
+    ctrl = data.get("controller")
+    if not isinstance(ctrl, dict):
+        raise ConfigError(src, "controller", "missing (required): [controller] with name = "
+                          "\"...\" and [controller.gains]")  # fmt: skip
+    for k in ctrl:
+        if k not in ("name", "gains"):
+            raise ConfigError(src, f"controller.{k}", "unknown key; valid keys are gains, name")
     if "name" not in ctrl:
-        raise ConfigError(str(path), "controller.name", "missing (required)")
-    return ctrl["name"], dict(ctrl.get("gains", {}))
+        raise ConfigError(src, "controller.name", "missing (required)")
+    name = ctrl["name"]
+    if not isinstance(name, str) or name not in control.available():
+        raise ConfigError(src, "controller.name", f"unknown controller {name!r}; available: "
+                          f"{', '.join(control.available())}")  # fmt: skip
+    return name, check_gains(src, "controller.gains", name, ctrl.get("gains", {}))

@@ -17,6 +17,14 @@ recompiles) are compiled per process, as before: numba's cache could not tell
 when such a kernel changes. (Passing kernels as arguments instead is not
 cacheable either: numba's cache index, keyed by dispatcher types, breaks when a
 later process adds an entry, numba issues #2956 and #9348.)
+
+The cache is only used when it is safe and sound: its folders are created
+with mode 0700, and a folder owned by another user, or writable by group or
+others, is not loaded from (numba's cache files are pickles); a folder that
+cannot be written, a generated module that differs from what fosmc writes,
+or a damaged ``.nbi``/``.nbc`` file gives one :class:`LoopCacheWarning` per
+process and reason, and the loop is compiled in memory (a damaged index is
+emptied, so that the next process writes it afresh).
 """
 
 from __future__ import annotations
@@ -27,8 +35,11 @@ import importlib.util
 import inspect
 import os
 import shutil
+import stat
 import sys
+import tempfile
 import types
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -50,6 +61,21 @@ _ROWS = 27
 # that the templates read, and lint, as ordinary code).
 _fwd = _law = _nominal = _mass_bias = _ref = _ext = None
 ROLES = ("fwd", "law", "nominal", "mass_bias", "ref", "ext")
+
+
+class LoopCacheWarning(UserWarning):
+    """The loop cache cannot be used (unsafe, unwritable, damaged): the loop compiles in memory."""
+
+
+_WARNED: set = set()
+
+
+def _warn_once(key: object, message: str) -> None:
+    """Warn about the cache once per process and reason."""
+    if key in _WARNED:
+        return
+    _WARNED.add(key)
+    warnings.warn(message, LoopCacheWarning, stacklevel=3)
 
 
 def workspace(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -206,9 +232,18 @@ def loop_for(fwd, law, nominal, mass_bias, ref, ext):
     if directory is not None and all(map(_is_fosmc_kernel, kernels.values())):
         try:
             return _generated_loop(kernels, directory)
-        except OSError:  # an unwritable or full cache folder: compile in this process
-            pass
+        except (OSError, RuntimeError) as exc:  # unwritable, full, or no numba cache locator
+            _warn_once(("unwritable", str(directory)),
+                       f"the loop cache {directory} cannot be used ({_reason(exc)}); the closed "
+                       "loop is compiled in memory in every process (set FOSMC_CACHE_DIR to a "
+                       "writable folder, or to off)")  # fmt: skip
     return _closure_loop(kernels)
+
+
+def _reason(exc: BaseException) -> str:
+    if isinstance(exc, OSError) and exc.strerror:
+        return f"{exc.strerror}: {exc.filename}" if exc.filename else exc.strerror
+    return f"{type(exc).__name__}: {exc}"
 
 
 def _closure_loop(kernels: dict):
@@ -279,39 +314,206 @@ def _generated_source(kernels: dict) -> str:
     return "\n".join(lines)
 
 
+def unsafe(path: Path) -> str | None:
+    """Why the cache folder ``path`` must not be used, or None if it is fine (or absent).
+
+    A folder is refused if it is not a folder, is owned by another user, or
+    can be written by its group or by others: numba's cache files are pickles,
+    and loading one runs code.
+    """
+    try:
+        st = os.stat(path)  # the target, if path is a symbolic link
+    except FileNotFoundError:
+        return None
+    except OSError as exc:
+        return f"{path} cannot be examined: {exc.strerror}"
+    if not stat.S_ISDIR(st.st_mode):
+        return f"{path} is not a folder"
+    if hasattr(os, "geteuid") and st.st_uid != os.geteuid():
+        return f"{path} is owned by another user (uid {st.st_uid})"
+    if st.st_mode & 0o022:
+        who = " and ".join(w for w, bit in (("its group", 0o020), ("others", 0o002))
+                           if st.st_mode & bit)  # fmt: skip
+        return f"{path} is writable by {who} (mode {stat.S_IMODE(st.st_mode):o})"
+    return None
+
+
+def _writable(path: Path) -> str | None:
+    if not os.access(path, os.W_OK | os.X_OK):
+        return f"{path} is not writable"
+    return None
+
+
+def _checked_dir(path: Path) -> str | None:
+    """Create ``path`` (mode 0700) if needed; why it cannot be used, or None."""
+    if not path.exists():
+        path.mkdir(mode=0o700, parents=True, exist_ok=True)
+    return unsafe(path) or _writable(path)
+
+
 def _generated_loop(kernels: dict, directory: Path):
     """Write (once) and import the generated module of these kernels; its ``run_loop``.
 
     The modules of one fosmc source live in ``directory/loops-<source hash>``;
     when a new such folder is made, all but the few most recent others (older
-    sources, with their numba caches, about 0.7 MB a loop) are removed.
+    sources, with their numba caches, about 0.7 MB a loop) are removed. A
+    folder that is unsafe (:func:`unsafe`) or not writable is not used: the
+    loop is compiled in memory, with one :class:`LoopCacheWarning`.
     """
     src = _generated_source(kernels)
     tree = _source_hash()[:16]
     folder = directory / f"loops-{tree}"
     name = f"fosmc_loop_{tree}_{hashlib.sha256(src.encode()).hexdigest()[:16]}"
     path = folder / f"{name}.py"
-    if not path.exists():
-        if not folder.exists():
-            folder.mkdir(parents=True, exist_ok=True)
+    problem = _checked_dir(directory)
+    if problem is None:
+        new = not folder.exists()
+        problem = _checked_dir(folder)
+        if problem is None and new:
             _prune(directory, keep=folder)
-        tmp = folder / f"{name}.{os.getpid()}.tmp"
-        tmp.write_text(src)
-        try:  # never overwrite: numba keys its cache on the file's time stamp
-            os.link(tmp, path)
-        except FileExistsError:
-            pass
+    if problem is None:
+        problem = _checked_dir(folder / "__pycache__")
+    if problem is not None:
+        _warn_once(("unsafe", problem), f"the loop cache is not used: {problem}; the closed loop "
+                   "is compiled in memory (fosmc cache shows the folder)")  # fmt: skip
+        return _closure_loop(kernels)
+    if not path.exists():
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as fh:
+                fh.write(src)
+            try:  # never overwrite: numba keys its cache on the file's time stamp
+                os.link(tmp, path)
+            except FileExistsError:
+                pass
         finally:
-            tmp.unlink()
-    if path.read_text() != src:  # not ours (an edit by hand): compile in this process
+            os.unlink(tmp)
+    st = os.lstat(path)
+    if stat.S_ISLNK(st.st_mode) or (hasattr(os, "geteuid") and st.st_uid != os.geteuid()):
+        msg = (f"the loop cache is not used: {path} is a symbolic link or another user's file; "
+               "the closed loop is compiled in memory")  # fmt: skip
+        _warn_once(("unsafe", str(path)), msg)
+        return _closure_loop(kernels)
+    if path.read_text(encoding="utf-8") != src:  # not ours (an edit by hand)
+        msg = (f"{path} is not the module fosmc generates (edited?); the closed loop is "
+               "compiled in memory (fosmc cache --clear removes it)")  # fmt: skip
+        _warn_once(("edited", str(path)), msg)
         return _closure_loop(kernels)
     module = sys.modules.get(name)
     if module is None:
         spec = importlib.util.spec_from_file_location(name, path)
         module = importlib.util.module_from_spec(spec)
         sys.modules[name] = module
-        spec.loader.exec_module(module)
+        try:
+            spec.loader.exec_module(module)
+        except BaseException:
+            del sys.modules[name]
+            raise
+    _guard_cache(module.run_loop, folder / "__pycache__")
     return module.run_loop
+
+
+def _guard_cache(dispatcher, where: Path) -> None:
+    """Make a damaged cache entry a miss (with a warning) instead of an error on every call.
+
+    numba loads a cached loop at the first call of each signature; a
+    truncated or corrupt ``.nbi`` or ``.nbc`` raises there (and again when it
+    saves the new entry). Here such a load warns, empties the index (an
+    atomic rewrite) and returns nothing, so that numba compiles the loop and
+    writes a fresh entry; a failed save warns and is otherwise ignored.
+    """
+    cache = getattr(dispatcher, "_cache", None)
+    if cache is None or getattr(cache, "_fosmc_guarded", False):
+        return
+    load, save = cache.load_overload, cache.save_overload
+
+    def safe_load(sig, target_context):
+        try:
+            return load(sig, target_context)
+        except Exception as exc:
+            _warn_once(("damaged", str(where)), f"the loop cache in {where} is damaged "
+                       f"({type(exc).__name__}: {exc}); the closed loop is compiled again and "
+                       "its cache entry rewritten")  # fmt: skip
+            try:
+                cache.flush()
+            except Exception:
+                cache.disable()
+            return None
+
+    def safe_save(sig, data):
+        try:
+            save(sig, data)
+        except Exception as exc:
+            msg = (f"the loop cache in {where} cannot be written ({_reason(exc)}); later "
+                   "processes compile the loop again")  # fmt: skip
+            _warn_once(("unwritable", str(where)), msg)
+
+    cache.load_overload, cache.save_overload = safe_load, safe_save
+    cache._fosmc_guarded = True
+
+
+def cache_size(directory: Path) -> tuple[int, int]:
+    """The number of generated loops in ``directory`` and the bytes of its files.
+
+    Symbolic links are not followed; files that vanish or cannot be read are skipped.
+    """
+    if not directory.is_dir():
+        return 0, 0
+    return len(list(directory.glob("loops-*/fosmc_loop_*.py"))), _bytes_under(directory)
+
+
+def clear_cache(directory: Path) -> tuple[int, int, int, list[str]]:
+    """Remove the ``loops-*`` folders of ``directory``.
+
+    Returns
+    -------
+    folders, loops, size, errors
+        What was removed (folders, generated loops and bytes) and one message
+        per path that could not be removed. Other files are left alone; a
+        symbolic link named ``loops-*`` is removed, not followed.
+    """
+    folders = loops = size = 0
+    errors: list[str] = []
+    for sub in sorted(directory.glob("loops-*")):
+        if sub.is_symlink() or not sub.is_dir():
+            try:
+                sub.unlink()
+                folders += 1
+            except OSError as exc:
+                errors.append(f"{sub}: {exc.strerror}")
+            continue
+        n, b = cache_size_of(sub)
+        failed: list[str] = []
+
+        def onexc(func, p, exc, failed=failed):
+            exc = exc[1] if isinstance(exc, tuple) else exc  # onerror gives (type, value, tb)
+            failed.append(f"{p}: {getattr(exc, 'strerror', None) or exc}")
+
+        if sys.version_info >= (3, 12):
+            shutil.rmtree(sub, onexc=onexc)
+        else:  # pragma: no cover - Python 3.11
+            shutil.rmtree(sub, onerror=onexc)
+        if failed or sub.exists():
+            errors += failed or [f"{sub}: not removed"]
+            continue
+        folders, loops, size = folders + 1, loops + n, size + b
+    return folders, loops, size, errors
+
+
+def cache_size_of(folder: Path) -> tuple[int, int]:
+    """The generated loops in one ``loops-*`` folder and the bytes of its files."""
+    return len(list(folder.glob("fosmc_loop_*.py"))), _bytes_under(folder)
+
+
+def _bytes_under(folder: Path) -> int:
+    size = 0
+    for root, _dirs, files in os.walk(folder):  # does not follow links to folders
+        for f in files:
+            try:
+                size += os.lstat(os.path.join(root, f)).st_size
+            except OSError:
+                pass
+    return size
 
 
 def _prune(directory: Path, keep: Path, most: int = 3) -> None:
