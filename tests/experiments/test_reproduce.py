@@ -18,7 +18,7 @@ from fosmc.experiments.reproduce import FIGURES, ReproduceSettings, reproduce
 
 QUICK = ReproduceSettings.quick()
 EXPECTED = [f"fig{n:02d}.png" for n in FIGURES] + [
-    "fixed_time.png", "fixed_time_table.md", "metrics_table.md", "pareto.csv",
+    "MANIFEST.json", "fixed_time.png", "fixed_time_table.md", "metrics_table.md", "pareto.csv",
     "pareto_case1.png", "pareto_case2.png", "readings.csv", "report.html", "report.md",
     "rms_table.csv", "rms_table.md", "verdicts.json",
 ]  # fmt: skip
@@ -148,6 +148,41 @@ def test_missing_fair_data_is_a_clear_error(tmp_path, capsys):
                  "--fair-data", str(tmp_path / "nowhere")]) == 2  # fmt: skip
     err = capsys.readouterr().err
     assert "cannot read fair-search data" in err and "Traceback" not in err
+
+
+def test_a_failed_run_leaves_the_previous_folder_as_it_was(quick_run, tmp_path, monkeypatch):
+    import importlib
+    import shutil
+
+    rp = importlib.import_module("fosmc.experiments.reproduce")  # the module, not the function
+
+    out = tmp_path / "out"
+    shutil.copytree(quick_run[0], out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+
+    def boom(*args, **kwargs):
+        raise RuntimeError("killed half-way")
+
+    monkeypatch.setattr(rp, "paper_figures", boom)  # after every simulation, before the report
+    with pytest.raises(RuntimeError, match="half-way"):
+        reproduce(out, QUICK)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert [p.name for p in tmp_path.iterdir()] == ["out"]  # no staging folder left behind
+    manifest = json.loads((out / "MANIFEST.json").read_text())
+    assert manifest["quick"] is True and sorted(manifest["files"]) == sorted(
+        n for n in EXPECTED if n != "MANIFEST.json"
+    )
+
+
+def test_a_folder_of_other_files_is_refused(tmp_path):
+    (tmp_path / "notes.txt").write_text("mine")
+    with pytest.raises(OSError, match=r"no MANIFEST\.json"):
+        reproduce(tmp_path, QUICK)
+    assert (tmp_path / "notes.txt").read_text() == "mine"
+    link = tmp_path.parent / f"{tmp_path.name}-link"
+    link.symlink_to(tmp_path)
+    with pytest.raises(OSError, match="symbolic link"):
+        reproduce(link, QUICK)
 
 
 @pytest.mark.slow

@@ -14,15 +14,18 @@ Figures 2-12, a Pareto figure per case, the fixed-time check,
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import json
 import math
 import os
+import shutil
+import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from .. import control, ideal_sliding, metrics, robots, scenarios, theory
+from .. import __version__, control, ideal_sliding, metrics, robots, scenarios, theory
 from ..sim import simulate
 from . import claims, claims_single, fair, readings, report
 from ._io import atomic_write_text
@@ -308,7 +311,11 @@ def reproduce(
     Parameters
     ----------
     out : path
-        Output folder; created if needed. Every file is written atomically.
+        Output folder: absent, empty, or a finished earlier reproduction (one with
+        ``MANIFEST.json``), which is replaced whole. Everything is written into a
+        staging folder beside it and renamed into place only once complete, so a
+        killed run leaves the previous folder as it was; ``MANIFEST.json`` lists
+        the files, the date and whether the run was quick.
     settings : ReproduceSettings, optional
         Default: the full run, ``ReproduceSettings()``.
     progress : callable, optional
@@ -323,8 +330,58 @@ def reproduce(
     """
     st = ReproduceSettings() if settings is None else settings
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    tick = progress or (lambda _label: None)
+    _check_out(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.staging-"))
+    try:
+        result = _reproduce_into(stage, st, progress or (lambda _label: None))
+        manifest = {"fosmc": __version__, "quick": st.is_quick,
+                    "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+                    "files": sorted(p.name for p in stage.iterdir())}  # fmt: skip
+        atomic_write_text(stage / MANIFEST, json.dumps(manifest, indent=1) + "\n")
+        _swap_in(stage, out)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    result["files"] = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+    return result
+
+
+MANIFEST = "MANIFEST.json"
+
+
+def _check_out(out: Path) -> None:
+    """``out`` must be absent, empty, or a finished reproduction (it is replaced whole)."""
+    if out.is_symlink():
+        raise OSError(f"output folder {str(out)!r} is a symbolic link; give a real folder")
+    if not out.exists():
+        return
+    if not out.is_dir():
+        raise OSError(f"output folder {str(out)!r} exists and is not a folder")
+    names = [p.name for p in out.iterdir() if not p.name.startswith(".fosmc-write-test-")]
+    if names and not (out / MANIFEST).is_file():
+        raise OSError(
+            f"output folder {str(out)!r} holds files but no {MANIFEST} of a finished "
+            "reproduction; it would be replaced whole: choose an empty or new folder"
+        )
+
+
+def _swap_in(stage: Path, out: Path) -> None:
+    """Replace ``out`` by the finished ``stage`` (two renames; the old one goes last)."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(stage, 0o777 & ~umask)  # mkdtemp made it 0700
+    if out.exists():
+        old = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.old-"))
+        os.rename(out, old / "previous")
+        os.rename(stage, out)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        os.rename(stage, out)
+
+
+def _reproduce_into(out: Path, st: ReproduceSettings, tick: Callable[[str], None]) -> dict:
+    """The whole job, written into the staging folder ``out``."""
     fdir = None if st.fair_dir is None else Path(st.fair_dir)
     data = {
         c: fair.load_fair(c, None if fdir is None else fdir / f"fair_case{c}.json") for c in (1, 2)
@@ -734,7 +791,7 @@ def reproduce(
     ]
     atomic_write_text(out / "report.md", report.render_markdown(blocks))
     atomic_write_text(out / "report.html", report.render_html(blocks, title))
-    files = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+    files: list[str] = []  # filled in by reproduce() once the folder is in place
     return {
         "verdicts": verdicts,
         "rms": rms_rows,
