@@ -39,6 +39,19 @@ def plot_result(res: SimulationResult):
     return fig
 
 
+def _clip(ax, series: list[tuple[np.ndarray, np.ndarray]], percentile: float, unit: str) -> None:
+    """Limit the y range to 1.5x the percentile of |y|; say what was cut, and where."""
+    lim = max(np.percentile(np.abs(y), percentile) for _, y in series)
+    peak_t, peak = max(((t[np.argmax(np.abs(y))], float(np.max(np.abs(y)))) for t, y in series),
+                       key=lambda p: p[1])  # fmt: skip
+    if lim <= 0 or peak <= 1.5 * lim:
+        return
+    ax.set_ylim(-1.5 * lim, 1.5 * lim)
+    ax.text(0.01, 0.97, f"clipped: peak |y| = {peak:.4g} {unit} at t = {peak_t:.3g} s",
+            transform=ax.transAxes, fontsize=7, va="top", ha="left",
+            bbox={"boxstyle": "round", "fc": "white", "ec": "0.7", "alpha": 0.9})  # fmt: skip
+
+
 def overlay(
     results: dict[str, SimulationResult],
     signal: str,
@@ -48,8 +61,12 @@ def overlay(
     reference: bool = False,
     clip_percentile: float | None = None,
     symlog: float | None = None,
+    zoom: tuple[float, float] | None = None,
+    unit: str = "",
 ):
     """One panel per joint, one line per run: ``signal`` is a result attribute.
+
+    The legend sits above the panels, off the data.
 
     Parameters
     ----------
@@ -63,9 +80,14 @@ def overlay(
         Also draw q_d (dashed, black) from the first result.
     clip_percentile : float, optional
         Limit the y range to 1.5x this percentile of |y|, so that start-up peaks
-        do not hide the rest (the peak values are in the tables).
+        do not hide the rest; the panel then states the peak it cut and when.
     symlog : float, optional
         Use a symmetric log scale with this linear threshold.
+    zoom : (t0, t1), optional
+        Add an inset per panel with the window [t0, t1] on a linear scale of
+        its own (the steady part, after the start-up).
+    unit : str
+        Unit of the signal, for the clipping note.
     """
     import matplotlib
 
@@ -74,29 +96,91 @@ def overlay(
 
     first = next(iter(results.values()))
     n = getattr(first, signal).shape[1]
-    fig, axes = plt.subplots(n, 1, figsize=(8, 2.4 * n + 0.6), sharex=True, layout="constrained")
+    fig, axes = plt.subplots(n, 1, figsize=(8, 2.4 * n + 0.9), sharex=True, layout="constrained")
     axes = np.atleast_1d(axes)
     for k, (label, res) in enumerate(results.items()):
         y = getattr(res, signal)
         for j in range(n):  # the first run is drawn on top: it is the one under study
-            axes[j].plot(res.time, y[:, j], color=f"C{k}", lw=1.1, label=label,
+            axes[j].plot(res.time, y[:, j], color=f"C{k}", lw=1.1, label=label if j == 0 else None,
                          zorder=len(results) - k + 2)  # fmt: skip
     if reference:
         for j in range(n):
-            axes[j].plot(first.time, first.q_ref[:, j], "k--", lw=0.9, label="desired q_d")
+            axes[j].plot(first.time, first.q_ref[:, j], "k--", lw=0.9,
+                         label="desired q_d" if j == 0 else None)  # fmt: skip
     for j in range(n):
         name = JOINTS[j] if signal != "gains" else f"estimate {j + 1}"
         axes[j].set_ylabel(f"{name}\n{ylabel}")
         axes[j].grid(alpha=0.3)
         if clip_percentile is not None:
-            lim = max(np.percentile(np.abs(getattr(r, signal)[:, j]), clip_percentile)
-                      for r in results.values())  # fmt: skip
-            if lim > 0:
-                axes[j].set_ylim(-1.5 * lim, 1.5 * lim)
+            series = [(r.time, getattr(r, signal)[:, j]) for r in results.values()]
+            _clip(axes[j], series, clip_percentile, unit)
         if symlog is not None:
             axes[j].set_yscale("symlog", linthresh=symlog)
-    axes[0].legend(fontsize=8, ncols=4, loc="upper right")
+        if zoom is not None:
+            ins = axes[j].inset_axes([0.58, 0.52, 0.4, 0.44])
+            for k, res in enumerate(results.values()):
+                w = (res.time >= zoom[0]) & (res.time <= zoom[1])
+                ins.plot(res.time[w], getattr(res, signal)[w, j], color=f"C{k}", lw=0.8)
+            ins.set_title(f"t in [{zoom[0]:g}, {zoom[1]:g}] s", fontsize=7)
+            ins.tick_params(labelsize=6)
+            ins.grid(alpha=0.3)
+    fig.legend(loc="outside upper center", ncols=min(4, len(results) + int(reference)),
+               fontsize=8, frameon=False)  # fmt: skip
     axes[-1].set_xlabel("time (s)")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def small_multiples(
+    results: dict[str, SimulationResult],
+    signal: str,
+    ylabel: str,
+    title: str = "",
+    *,
+    clip_percentile: float | None = None,
+    unit: str = "",
+):
+    """A grid of panels, one row per joint and one column per run (for many runs).
+
+    Each run gets its own column with the same y range per joint, instead of
+    eight lines drawn over each other.
+
+    Parameters
+    ----------
+    results : dict
+        Label -> result; every result must have the same number of joints.
+    signal : str
+        ``"q"``, ``"error"``, ``"tau"``, ``"s"`` or ``"gains"``.
+    ylabel, title : str
+        Axis label (with units) and figure title.
+    clip_percentile : float, optional
+        As for :func:`overlay`, over every run of a row.
+    unit : str
+        Unit of the signal, for the clipping note.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    first = next(iter(results.values()))
+    n, m = getattr(first, signal).shape[1], len(results)
+    fig, axes = plt.subplots(n, m, figsize=(2.2 * m + 1.0, 1.9 * n + 0.9), sharex=True,
+                             sharey="row", layout="constrained", squeeze=False)  # fmt: skip
+    for k, (label, res) in enumerate(results.items()):
+        y = getattr(res, signal)
+        axes[0, k].set_title(label, fontsize=8)
+        for j in range(n):
+            axes[j, k].plot(res.time, y[:, j], color=f"C{k}", lw=0.9)
+            axes[j, k].grid(alpha=0.3)
+            axes[j, k].tick_params(labelsize=7)
+        axes[-1, k].set_xlabel("time (s)", fontsize=8)
+    for j in range(n):
+        axes[j, 0].set_ylabel(f"{JOINTS[j]}\n{ylabel}", fontsize=8)
+        if clip_percentile is not None:
+            series = [(r.time, getattr(r, signal)[:, j]) for r in results.values()]
+            _clip(axes[j, 0], series, clip_percentile, unit)
     if title:
         fig.suptitle(title)
     return fig

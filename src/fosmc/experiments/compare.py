@@ -169,12 +169,18 @@ def write_comparison(
     atomic_write_text(paths[1], to_markdown(rows))
     import matplotlib.pyplot as plt
 
-    from ..plots import overlay
+    from ..plots import overlay, small_multiples
 
     for signal, label in (("error", "error (rad)"), ("tau", "torque (N m)")):
-        fig = overlay(results, signal, label, f"Case {case}: {label} of every controller",
-                      clip_percentile=99 if signal == "tau" else None,
-                      symlog=1e-4 if signal == "error" else None)  # fmt: skip
+        title = f"Case {case}: {label} of every controller"
+        if len(results) > 3:  # many runs: one column each, not lines over each other
+            fig = small_multiples(results, signal, label, title,
+                                  clip_percentile=99 if signal == "tau" else None,
+                                  unit="N m" if signal == "tau" else "rad")  # fmt: skip
+        else:
+            fig = overlay(results, signal, label, title,
+                          clip_percentile=99 if signal == "tau" else None,
+                          symlog=1e-4 if signal == "error" else None, unit="N m")  # fmt: skip
         p = out / f"compare_case{case}_{signal}.{fmt}"
         atomic_savefig(fig, p, dpi=110)
         plt.close(fig)

@@ -58,14 +58,17 @@ def paper_figures(runs, sweep, bounds, st, out: Path) -> dict[str, Path]:
         paths[name] = p
 
     alpha = {k.replace("alpha=", "α = "): v for k, v in runs.items() if k.startswith("alpha=")}
-    save(overlay(alpha, "error", "error (rad)", f"Figure 2. {FIGURES[2]}", symlog=1e-4), "fig02")
+    horizon = float(next(iter(runs.values())).time[-1])
+    zoom = (min(1.0, horizon / 2), horizon)  # the steady part, on its own scale
+    save(overlay(alpha, "error", "error (rad)", f"Figure 2. {FIGURES[2]}", symlog=1e-4,
+                 zoom=zoom), "fig02")  # fmt: skip
     for case, fig0, ours in ((1, 3, "FoFxNTSM"), (2, 7, "AFoFxNTSM")):
         pair = {ours: runs[f"case{case}/{ours}"], "ATDENTSM": runs[f"case{case}/ATDENTSM"]}
         spec = [
             ("q", "q (rad)", {"reference": True}),
-            ("error", "error (rad)", {"symlog": 1e-4}),
-            ("tau", "torque (N m)", {"clip_percentile": 99}),
-            ("s", "s", {"clip_percentile": 99}),
+            ("error", "error (rad)", {"symlog": 1e-4, "zoom": zoom}),
+            ("tau", "torque (N m)", {"clip_percentile": 99, "unit": "N m", "zoom": zoom}),
+            ("s", "s (rad/s)", {"clip_percentile": 99, "unit": "rad/s"}),
         ]
         for k, (signal, label, kw) in enumerate(spec):
             n = fig0 + k
