@@ -57,3 +57,13 @@ def test_shipped_gains_reproduce_their_recorded_metrics(case, name, rec):
     for k, v in want.items():
         if isinstance(v, float) and k != "startup_cap":
             assert got[k] == pytest.approx(v, rel=1e-9, abs=1e-300), k
+
+
+def test_atdentsm_paper_is_the_fair_choice_of_the_case_2_rms_claim():
+    from fosmc import control
+
+    spec = next(s for s in claims.COMPARATIVE if s.key == "rms_case2")
+    d = DATA[2]
+    budget = {k: claims._value(d["paper"][spec.a], k) for k in spec.constrained}
+    rec = claims.choose(d["fronts"]["ATDENTSM"], spec, budget)
+    assert fair.build_controller("ATDENTSM", rec["params"]) == control.ATDENTSM.paper()

@@ -97,8 +97,11 @@ class ATDENTSM(Controller):
 
     Notes
     -----
-    ``paper()`` returns gains found by the search in ``tools/tune_atdentsm.py``;
-    its docstring states the procedure.
+    ``paper()`` returns the gains that the fair search (``fosmc tune --fair``,
+    :mod:`fosmc.experiments.fair`) chose for the Case 2 RMS claim: the least
+    steady RMS on ATDENTSM's Pareto front within the steady peak torque and
+    chattering of AFoFxNTSM.paper() (+10 %), under the same start-up torque
+    cap, search budget and objectives as AFoFxNTSM's own search.
     """
 
     name = "ATDENTSM"
@@ -126,7 +129,7 @@ class ATDENTSM(Controller):
 
     @classmethod
     def paper(cls) -> ATDENTSM:
-        """Tuned gains (see ``tools/tune_atdentsm.py``)."""
+        """The fairly tuned gains (see the class's Notes and :data:`TUNED`)."""
         return cls(**TUNED)
 
     def lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
@@ -141,16 +144,16 @@ class ATDENTSM(Controller):
         return ControllerKernel(atdentsm_law, g, ops, np.full(n_dof, self.k0))
 
 
-# Result of `python tools/tune_atdentsm.py --trials 150 --refine 60 --seed 0` (2026-12-13):
-# 150 random + 60 refinement trials, Case 2, 10 s; mean RMS 0.02157 rad at a peak torque
-# of 2246 N m, within the 2406 N m budget that AFoFxNTSM.paper() uses on the same run
-# (AFoFxNTSM's own mean RMS: 0.02525). The objective was still falling when the budget
-# of trials ran out, and β went past the box of the random stage (1..100).
+# The fair search's choice for the Case 2 RMS claim: `fosmc tune --fair --trials 1000
+# --workers 2` (seed 0, 2026-12-15), trial 1362 of the ATDENTSM study, the least steady RMS
+# (1.05e-7 rad over [1, 20] s) on its Pareto front within the steady peak torque (43.8 N m)
+# and chattering (13.2 N m/s) of AFoFxNTSM.paper(), +10 %; start-up peak 146 N m, whole-run
+# mean RMS 0.0336 rad. tests/experiments/test_fair_data.py checks that these are its gains.
 TUNED: dict = {
-    "beta": 100.2,
-    "rho": 1.458,
-    "gamma": 1.617e5,
-    "epsilon": 4.68e-3,
-    "phi": 0.0595,
-    "mbar": (3.365, 8.068, 0.6986),
+    "beta": 5.878040531008091,
+    "rho": 1.5123136597920739,
+    "gamma": 4020.70517125287,
+    "epsilon": 0.03051520225144304,
+    "phi": 0.0008214134038899433,
+    "mbar": (2.0202997109719685, 2.277859230405102, 0.2550527010819189),
 }
