@@ -36,11 +36,15 @@ def test_clipping_says_what_it_cut(runs):
     plt.close(fig)
 
 
-def test_zoom_adds_an_inset_per_joint_and_the_legend_is_off_the_axes(runs):
+def test_zoom_adds_a_column_of_the_steady_part_and_the_legend_is_off_the_axes(runs):
     fig = plots.overlay(runs, "error", "error (rad)", symlog=1e-4, zoom=(1.0, 1.5))
-    main = [ax for ax in fig.axes if ax.get_ylabel()]
-    assert len(main) == 3 and all(len(ax.child_axes) == 1 for ax in main)
-    assert all(ax.get_legend() is None for ax in main) and len(fig.legends) == 1
+    grid = np.array(fig.axes).reshape(3, 2)
+    for ax in grid[:, 1]:
+        lo, hi = ax.get_xlim()
+        assert 0.9 < lo and hi < 1.6 and ax.get_yscale() == "linear"
+        assert len(ax.lines) == len(runs)
+    assert all(ax.get_yscale() == "symlog" for ax in grid[:, 0])
+    assert all(ax.get_legend() is None for ax in fig.axes) and len(fig.legends) == 1
     assert len(fig.legends[0].get_texts()) == len(runs)
     plt.close(fig)
 

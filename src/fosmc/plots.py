@@ -66,7 +66,7 @@ def overlay(
 ):
     """One panel per joint, one line per run: ``signal`` is a result attribute.
 
-    The legend sits above the panels, off the data.
+    The legend sits below the panels, off the data.
 
     Parameters
     ----------
@@ -84,7 +84,7 @@ def overlay(
     symlog : float, optional
         Use a symmetric log scale with this linear threshold.
     zoom : (t0, t1), optional
-        Add an inset per panel with the window [t0, t1] on a linear scale of
+        Add a column of panels with the window [t0, t1] on a linear scale of
         its own (the steady part, after the start-up).
     unit : str
         Unit of the signal, for the clipping note.
@@ -96,13 +96,20 @@ def overlay(
 
     first = next(iter(results.values()))
     n = getattr(first, signal).shape[1]
-    fig, axes = plt.subplots(n, 1, figsize=(8, 2.4 * n + 0.9), sharex=True, layout="constrained")
-    axes = np.atleast_1d(axes)
+    cols = 1 if zoom is None else 2
+    fig, grid = plt.subplots(n, cols, figsize=(8 + 3.5 * (cols - 1), 2.4 * n + 1.0), sharex="col",
+                             layout="constrained", squeeze=False,
+                             width_ratios=[2.2, 1.0][:cols])  # fmt: skip
+    axes = grid[:, 0]
     for k, (label, res) in enumerate(results.items()):
         y = getattr(res, signal)
         for j in range(n):  # the first run is drawn on top: it is the one under study
             axes[j].plot(res.time, y[:, j], color=f"C{k}", lw=1.1, label=label if j == 0 else None,
                          zorder=len(results) - k + 2)  # fmt: skip
+            if zoom is not None:
+                w = (res.time >= zoom[0]) & (res.time <= zoom[1])
+                grid[j, 1].plot(res.time[w], y[w, j], color=f"C{k}", lw=0.9,
+                                zorder=len(results) - k + 2)  # fmt: skip
     if reference:
         for j in range(n):
             axes[j].plot(first.time, first.q_ref[:, j], "k--", lw=0.9,
@@ -117,14 +124,12 @@ def overlay(
         if symlog is not None:
             axes[j].set_yscale("symlog", linthresh=symlog)
         if zoom is not None:
-            ins = axes[j].inset_axes([0.58, 0.52, 0.4, 0.44])
-            for k, res in enumerate(results.values()):
-                w = (res.time >= zoom[0]) & (res.time <= zoom[1])
-                ins.plot(res.time[w], getattr(res, signal)[w, j], color=f"C{k}", lw=0.8)
-            ins.set_title(f"t in [{zoom[0]:g}, {zoom[1]:g}] s", fontsize=7)
-            ins.tick_params(labelsize=6)
-            ins.grid(alpha=0.3)
-    fig.legend(loc="outside upper center", ncols=min(4, len(results) + int(reference)),
+            grid[j, 1].grid(alpha=0.3)
+            grid[j, 1].tick_params(labelsize=7)
+    if zoom is not None:
+        grid[0, 1].set_title(f"zoom: t in [{zoom[0]:g}, {zoom[1]:g}] s, linear scale", fontsize=8)
+        grid[-1, 1].set_xlabel("time (s)")
+    fig.legend(loc="outside lower center", ncols=min(4, len(results) + int(reference)),
                fontsize=8, frameon=False)  # fmt: skip
     axes[-1].set_xlabel("time (s)")
     if title:
