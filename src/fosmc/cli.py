@@ -486,7 +486,9 @@ def main(argv: list[str] | None = None) -> int:
 
     warnings.showwarning = one_line
     try:
-        return int(args.func(args))
+        status = int(args.func(args))
+        sys.stdout.flush()  # here, so that a closed pipe is caught below and not at exit
+        return status
     except KeyboardInterrupt:
         resumable = args.command in ("sweep", "tune", "reproduce")
         msg = "interrupted; run the same command to resume" if resumable else "interrupted"

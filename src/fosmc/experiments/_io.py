@@ -154,12 +154,12 @@ def check_output_file(path: str | Path, what: str, suffixes: tuple[str, ...] = (
         created there.
     """
     p = Path(path)
+    if p.is_dir():
+        raise OSError(f"{what} {str(p)!r} is a folder, not a file")
     if suffixes and p.suffix.lower() not in suffixes:
         got = repr(p.suffix) if p.suffix else "none"
         raise ValueError(f"{what} {str(p)!r}: the suffix must be one of {', '.join(suffixes)}, "
                          f"got {got}")  # fmt: skip
-    if p.is_dir():
-        raise OSError(f"{what} {str(p)!r} is a folder, not a file")
     parent = p.parent
     if not parent.is_dir():
         raise OSError(f"{what} {str(p)!r}: the folder {str(parent)!r} does not exist")

@@ -1141,6 +1141,40 @@ def sigint_blocked() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
+@contextlib.contextmanager
+def sigint_ignored() -> Iterator[None]:
+    """Ignore Ctrl-C while child processes are started, so that they inherit ``SIG_IGN``.
+
+    A Ctrl-C in this window (the start of a Dask cluster) is acted on at its end.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    hit = []
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        with sigint_blocked():  # a SIGINT now stays pending until the mask is restored ...
+            yield
+            signal.signal(signal.SIGINT, lambda *a: hit.append(1))
+    finally:
+        signal.signal(signal.SIGINT, old)  # ... and is then delivered to this handler
+    if hit and callable(old):
+        old(signal.SIGINT, None)
+
+
+@contextlib.contextmanager
+def cleanup_shielded() -> Iterator[None]:
+    """Ignore further Ctrl-Cs while an interrupted run cleans up (one is enough)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
 def stop_processes(procs: Iterable) -> None:
     """Terminate worker processes now (SIGTERM, then SIGKILL after 1 s) and reap them."""
     procs = [p for p in procs if p is not None]
@@ -1168,9 +1202,10 @@ def _run_pool(sw, batches, out, save_traces, fp, workers, finished) -> None:
         for f in as_completed(futs):
             finished(f.result())
     except BaseException as exc:
-        procs = list((getattr(pool, "_processes", None) or {}).values())
-        pool.shutdown(wait=False, cancel_futures=True)
-        stop_processes(procs)
+        with cleanup_shielded():
+            procs = list((getattr(pool, "_processes", None) or {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            stop_processes(procs)
         if isinstance(exc, BrokenProcessPool):
             raise RuntimeError(f"a worker process died ({exc}); the finished runs are saved: "
                                "run the same command to resume") from None  # fmt: skip
@@ -1179,31 +1214,49 @@ def _run_pool(sw, batches, out, save_traces, fp, workers, finished) -> None:
 
 
 def _run_dask(sw, batches, out, save_traces, fp, scheduler, workers, finished) -> None:
+    import logging
+
     distributed = require("distributed", "dist", f"scheduler {scheduler!r} (Dask)")
-    cluster = None
-    if scheduler == "local":
-        cluster = distributed.LocalCluster(n_workers=workers, threads_per_worker=1,
-                                           processes=True, dashboard_address=None)  # fmt: skip
-        client = distributed.Client(cluster)
-    else:
-        client = distributed.Client(scheduler)
-    futs = []
+    cluster = client = None
+    futs: list = []
     try:
+        # Ctrl-C is for this process, which closes the cluster: the worker processes started
+        # now inherit an ignored SIGINT (their event loops then install no handler of their own)
+        with sigint_ignored():
+            if scheduler == "local":
+                cluster = distributed.LocalCluster(
+                    n_workers=workers, threads_per_worker=1, processes=True,
+                    dashboard_address=None, silence_logs=logging.ERROR,
+                )  # fmt: skip
+                client = distributed.Client(cluster)
+            else:
+                client = distributed.Client(scheduler)
         n = len(batches)
         futs = client.map(run_batch, [sw] * n, batches, [str(out)] * n, [save_traces] * n,
                           [fp] * n, pure=False)  # fmt: skip
-        for f in distributed.as_completed(futs):
-            finished(f.result())
+        # the results come through the cluster's thread: this one only waits on a queue, so
+        # that a Ctrl-C never lands inside Dask's own synchronisation
+        for _f, result in distributed.as_completed(futs, with_results=True):
+            finished(result)
     except BaseException:
-        with contextlib.suppress(Exception):
-            client.cancel(futs)
+        with cleanup_shielded():
+            for name in ("distributed", "tornado"):  # its complaints about the tasks cut short
+                logging.getLogger(name).setLevel(logging.CRITICAL)
+            if cluster is None and client is not None:  # a remote cluster drops them
+                with contextlib.suppress(Exception):
+                    client.cancel(futs)
+            _close_dask(client, cluster)
         raise
-    finally:
+    _close_dask(client, cluster)
+
+
+def _close_dask(client, cluster) -> None:
+    if client is not None:
         with contextlib.suppress(Exception):
             client.close(timeout=2)
-        if cluster is not None:
-            with contextlib.suppress(Exception):
-                cluster.close(timeout=2)
+    if cluster is not None:
+        with contextlib.suppress(Exception):
+            cluster.close(timeout=2)
 
 
 def run_sweep(

@@ -52,6 +52,7 @@ from .sweep import (
     _robot,
     check_fingerprint,
     check_gains,
+    cleanup_shielded,
     config_dict,
     describe,
     from_dict,
@@ -240,7 +241,8 @@ def _parallel(sw, url, opts, seeds, remaining, progress_tick) -> None:
         if done.value != seen:
             progress_tick(done.value)
     finally:
-        stop_processes([p for p in procs if p.pid is not None])
+        with cleanup_shielded():
+            stop_processes([p for p in procs if p.pid is not None])
 
 
 def tune(
@@ -347,7 +349,8 @@ def tune(
             elif remaining:
                 _parallel(sw, url, opts, seeds, remaining, tick)
         finally:
-            _fail_running(study)
+            with cleanup_shielded():
+                _fail_running(study)
         done = study.get_trials(deepcopy=False, states=(complete,))
         scored = [t for t in done if t.value < PENALTY]
         best = min(scored, key=_value) if scored else None

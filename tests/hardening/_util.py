@@ -1,0 +1,133 @@
+"""Helpers of the hardening tests: the command in a subprocess, and processes seen in /proc."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+SMALL_SWEEP = """
+[sweep]
+runs = {runs}
+seed = 3
+
+[controller]
+name = "SMC"
+
+[robot]
+perturbation = 0.1
+
+[scenario]
+case = 2
+horizon = {horizon}
+disturbance_scale = [0.5, 1.5]
+initial_error = 0.02
+
+[axes]
+k = [15.0, 25.0]
+"""
+
+SMALL_TUNE = """
+[controller]
+name = "SMC"
+
+[scenario]
+case = 1
+horizon = {horizon}
+
+[axes]
+k = {{ low = 5.0, high = 50.0, log = true }}
+lam = {{ low = 2.0, high = 20.0 }}
+
+[tune]
+trials = {trials}
+seed = 1
+"""
+
+
+def write(folder: Path, text: str, name: str = "config.toml") -> Path:
+    """Write ``text`` to ``folder/name``; return the path."""
+    p = folder / name
+    p.write_text(text)
+    return p
+
+
+def command(*args: str) -> list[str]:
+    """The ``fosmc`` command line, run by this interpreter."""
+    return [sys.executable, "-m", "fosmc.cli", *args]
+
+
+def start(*args: str, **kw) -> subprocess.Popen:
+    """Start ``fosmc`` in a new session (its own process group), pipes for its output."""
+    return subprocess.Popen(command(*args), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True, **kw)  # fmt: skip
+
+
+def run(*args: str, timeout: float = 120, **kw) -> subprocess.CompletedProcess:
+    """Run ``fosmc`` to its end."""
+    return subprocess.run(command(*args), capture_output=True, text=True, timeout=timeout,
+                          check=False, **kw)  # fmt: skip
+
+
+def wait_for(cond: Callable[[], bool], timeout: float, step: float = 0.05) -> bool:
+    """Poll ``cond`` until it holds or ``timeout`` s pass; return whether it held."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if cond():
+            return True
+        time.sleep(step)
+    return cond()
+
+
+def _stat(pid: int) -> list[str] | None:
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as fh:
+            text = fh.read().decode("ascii", "replace")
+    except OSError:
+        return None
+    return text.rsplit(")", 1)[-1].split()
+
+
+def alive(pid: int) -> bool:
+    """Whether ``pid`` is a live process (a zombie is dead)."""
+    f = _stat(pid)
+    return f is not None and f[0] not in ("Z", "X")
+
+
+def descendants(pid: int) -> set[int]:
+    """Every live descendant of ``pid``, from /proc."""
+    parents: dict[int, int] = {}
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            f = _stat(int(d))
+            if f is not None and f[0] not in ("Z", "X"):
+                parents[int(d)] = int(f[1])
+    out, todo = set(), [pid]
+    while todo:
+        p = todo.pop()
+        kids = {c for c, pp in parents.items() if pp == p}
+        todo += list(kids - out)
+        out |= kids
+    return out
+
+
+def n_runs(out: Path) -> int:
+    """Committed run files in a sweep folder."""
+    d = out / "runs"
+    return len(list(d.glob("run-*.json"))) if d.is_dir() else 0
+
+
+def needs_ur5() -> None:
+    """Skip unless the UR5 example (pinocchio and example-robot-data) can be loaded."""
+    import pytest
+
+    pytest.importorskip("pinocchio")
+    from fosmc.robots.urdf import example_urdf
+
+    try:
+        example_urdf("ur5")
+    except FileNotFoundError:
+        pytest.skip("example-robot-data is not installed")
