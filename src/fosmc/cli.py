@@ -470,16 +470,22 @@ def main(argv: list[str] | None = None) -> int:
     import warnings
 
     parser = build_parser()
-    argv = list(sys.argv[1:] if argv is None else argv)
-    for i in range(len(argv) - 1):  # "--dt -1e-4": argparse takes -1e-4 for an option
-        tok, nxt = argv[i], argv[i + 1]
+    given = list(sys.argv[1:] if argv is None else argv)
+    argv, i = [], 0
+    while i < len(given):  # "--dt -1e-4": argparse would take -1e-4 for an option
+        tok, nxt = given[i], given[i + 1] if i + 1 < len(given) else ""
         if tok.startswith("--") and "=" not in tok and nxt.startswith("-") and len(nxt) > 1:
             try:
                 float(nxt)
             except ValueError:
+                pass
+            else:
+                argv.append(f"{tok}={nxt}")
+                i += 2
                 continue
-            argv[i], argv[i + 1] = f"{tok}={nxt}", ""
-    args = parser.parse_args([a for a in argv if a != ""])
+        argv.append(tok)
+        i += 1
+    args = parser.parse_args(argv)
 
     def one_line(message, category, filename, lineno, file=None, line=None) -> None:
         print(f"fosmc: warning: {message}", file=file or sys.stderr, flush=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
@@ -131,3 +132,22 @@ def needs_ur5() -> None:
         example_urdf("ur5")
     except FileNotFoundError:
         pytest.skip("example-robot-data is not installed")
+
+
+def kill_parent(proc: subprocess.Popen, grace: float = 10.0) -> list[int]:
+    """SIGKILL ``proc`` alone; return its descendants still alive ``grace`` s later (then killed).
+
+    The pipes are read only after the check, since a surviving worker would hold them open.
+    """
+    import signal
+
+    kids = descendants(proc.pid)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    wait_for(lambda: not any(alive(k) for k in kids), grace)
+    survivors = [k for k in kids if alive(k)]
+    for k in survivors:  # clean up after a failure
+        with contextlib.suppress(OSError):
+            os.kill(k, signal.SIGKILL)
+    proc.communicate(timeout=30)
+    return survivors

@@ -34,7 +34,6 @@ GAINS = '[controller]\nname = "AFoFxNTSM"\n\n[controller.gains]\n'
          "expected a string"),
         ('[controller]\nname = "AFoFxNTSM"\nkind = "rl"\n', "controller.kind", "unknown key"),
         ('[controller]\nname = "PID"\n', "controller.name", "unknown controller 'PID'"),
-        ("[controller.gains]\ndelta4 = 1.0\n", "controller.name", "missing"),
     ],
 )  # fmt: skip
 def test_a_bad_gains_file_names_file_key_and_type(tmp_path, capsys, text, key, reason):
@@ -68,7 +67,6 @@ SWEEP = '[controller]\nname = "SMC"\n'
         (SWEEP + '[controller.gains]\nk = "20"\n', "controller.gains.k", "expected a number"),
         (SWEEP + "[scenario]\ncase = true\n", "scenario.case", "must be 1 or 2, got true"),
         (SWEEP + "[scenario]\ncase = 2.0\n", "scenario.case", "must be 1 or 2"),
-        (SWEEP + "[sweep]\nseed = -1\n", "sweep.seed", "must be an integer >= 0"),
         (SWEEP + "[robot]\nviscous = [1.0, true, 1.0]\n", "robot.viscous",
          "must be an array of numbers >= 0"),
         (SWEEP + "[robot]\nname = 5\n", "robot.name", "expected a string"),

@@ -15,6 +15,7 @@ from ._util import (
     alive,
     command,
     descendants,
+    kill_parent,
     n_runs,
     run,
     start,
@@ -103,15 +104,8 @@ def _kill_parent_and_check(proc: subprocess.Popen, ready, n_kids: int) -> None:
         os.killpg(proc.pid, signal.SIGKILL)  # pragma: no cover - a failure: clean up
         _, err = proc.communicate(timeout=30)
         raise AssertionError(f"the command did not start its workers: {err}")
-    kids = descendants(proc.pid)
-    os.kill(proc.pid, signal.SIGKILL)  # the parent only
-    proc.communicate(timeout=30)
-    t0 = time.monotonic()
-    ok = wait_for(lambda: not any(alive(k) for k in kids), 10)
-    survivors = [k for k in kids if alive(k)]
-    for k in survivors:  # pragma: no cover - clean up after a failure
-        os.kill(k, signal.SIGKILL)
-    assert ok, f"{survivors} still alive {time.monotonic() - t0:.1f} s after the parent died"
+    survivors = kill_parent(proc, 10.0)
+    assert not survivors, f"{survivors} still alive 10 s after the parent died"
 
 
 def test_sigkill_of_a_sweep_leaves_no_worker(tmp_path):

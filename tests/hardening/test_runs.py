@@ -9,11 +9,12 @@ import signal
 import pytest
 
 from fosmc.cli import main
+from fosmc.experiments import _io
 from fosmc.experiments import sweep as sweep_mod
-from fosmc.experiments._io import FolderBusyError, atomic_write_text, folder_lock
+from fosmc.experiments._io import atomic_write_text
 from fosmc.experiments.sweep import load_sweep, read_rows, run_sweep
 
-from ._util import SMALL_SWEEP, SMALL_TUNE, n_runs, start, wait_for, write
+from ._util import SMALL_SWEEP, SMALL_TUNE, kill_parent, n_runs, start, wait_for, write
 
 
 def _strip(rows):
@@ -83,8 +84,8 @@ def test_a_changed_tune_config_is_refused(tmp_path, capsys):
 def test_a_second_sweep_into_a_busy_folder_is_refused(tmp_path, small):
     out = tmp_path / "out"
     out.mkdir()
-    with folder_lock(out, "fosmc sweep"):
-        with pytest.raises(FolderBusyError, match="in use by another fosmc sweep"):
+    with _io.folder_lock(out, "fosmc sweep"):
+        with pytest.raises(_io.FolderBusyError, match="in use by another fosmc sweep"):
             run_sweep(small, out, scheduler="serial")
     run_sweep(small, out, scheduler="serial")  # free again
     assert n_runs(out) == 4
@@ -226,27 +227,32 @@ def test_a_symlinked_lock_file_is_refused(tmp_path, small):
     assert victim.read_text() == "precious"
 
 
-def test_temporary_names_are_unique_and_exclusive(tmp_path):
+def test_concurrent_writes_of_the_table_do_not_collide(tmp_path, small):
+    """Today the fixed `.results.parquet.tmp` of two writers collides."""
     import threading
 
-    target = tmp_path / "table.txt"
+    out = tmp_path / "out"
+    run_sweep(small, out, scheduler="serial")
+    rows = read_rows(out)
     errors = []
 
-    def writer(i):
+    def writer():
         try:
-            for _ in range(50):
-                atomic_write_text(target, f"{i}\n" * 1000)
-        except OSError as exc:  # pragma: no cover - the failure this guards against
+            for _ in range(20):
+                sweep_mod.write_table(out, rows)
+        except OSError as exc:
             errors.append(exc)
 
-    threads = [threading.Thread(target=writer, args=(i,)) for i in range(4)]
+    threads = [threading.Thread(target=writer) for _ in range(4)]
     for t in threads:
         t.start()
     for t in threads:
         t.join()
-    assert not errors
-    assert len(set(target.read_text().split())) == 1  # one writer's whole content
-    assert [p.name for p in tmp_path.iterdir()] == ["table.txt"]  # no temporary file left
+    assert not errors, errors
+    assert not [p.name for p in out.iterdir() if p.name.startswith(".results")]
+    import pyarrow.parquet as pq
+
+    assert pq.read_table(out / "results.parquet").to_pydict()["index"] == [0, 1, 2, 3]
 
 
 def test_stale_temporary_files_of_a_killed_run_are_removed(tmp_path, small):
@@ -263,14 +269,13 @@ def test_the_lock_is_released_when_its_holder_dies(tmp_path):
     out = tmp_path / "out"
     proc = start("sweep", str(cfg), "--out", str(out), "--workers", "2", "--quiet")
     assert wait_for(lambda: n_runs(out) >= 1, 120)
-    os.kill(proc.pid, signal.SIGKILL)  # the parent only: its workers follow it
-    proc.communicate(timeout=30)
+    assert not kill_parent(proc)  # the parent only: its workers follow it
 
     def free() -> bool:
         try:
-            with folder_lock(out, "test"):
+            with _io.folder_lock(out, "test"):
                 return True
-        except FolderBusyError:
+        except _io.FolderBusyError:
             return False
 
     assert wait_for(free, 10)

@@ -312,7 +312,6 @@ def tune(
         raise ConfigError(src, "axes", "tuning needs at least one axis to search")
     opts = _tune_options(data, src)
     total = trials or opts["trials"]
-    base = objective_value(sw, dict(sw.gains), opts["weights"])  # fails early on a bad config
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     with folder_lock(out, "fosmc tune"):
@@ -323,6 +322,7 @@ def tune(
         fingerprint_data = {"sweep": config_dict(sw),
                             "tune": {k: opts[k] for k in ("weights", "study", "seed")}}  # fmt: skip
         check_fingerprint(out, "tune", fingerprint_data, db.exists(), "trials")
+        base = objective_value(sw, dict(sw.gains), opts["weights"])  # a bad config fails here
         url = f"sqlite:///{db.resolve()}"
         study = optuna.create_study(study_name=opts["study"], storage=_storage(url),
                                     direction="minimize", load_if_exists=True)  # fmt: skip
