@@ -2,7 +2,7 @@
 
 Every public entry point validates its inputs here, so that a bad value is
 reported once, with the parameter's name, its value and the range it must
-lie in (DESIGN.md, "Conventions").
+lie in.
 """
 
 from __future__ import annotations

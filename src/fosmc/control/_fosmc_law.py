@@ -1,6 +1,7 @@
 r"""The compiled control law of FoFxNTSM and AFoFxNTSM, eqs. (9), (19)–(21), (32)–(34).
 
-Read with ``shared/paper/READING.md``: ``sig^p(x) = |x|^p sign(x)`` elementwise,
+Notation: ``sig^p(x) = |x|^p sign(x)`` elementwise (the paper's printed
+``δ1^(1/β1) √|ε| sign(ε)`` is δ1 sig^β1(ε), as its eq. (10) confirms),
 
   s   = ε̇ + δ1 sig^β1(ε) + δ2 sig^β2(ε) + δ3 D^(α-1) ε                      (9)
   τ   = -M̂ { ∂̂ + δ1 K(ε) ε̇ + β2 δ2 |ε|^(β2-1) ε̇ + δ3 D^α ε
