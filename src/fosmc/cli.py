@@ -18,11 +18,11 @@ Subcommands so far:
     Every figure and table of Sections 5-6 of the paper, with a report and a
     verdict on each claim at equal budgets, checked for robustness.
 
-``fosmc sweep CONFIG.toml [--out DIR] [--scheduler local|tcp://HOST:PORT] [--workers N]
+``fosmc sweep CONFIG.toml [--out DIR] [--restart] [--scheduler local|tcp://HOST:PORT] [--workers N]
 [--save-traces] [--quiet]``
     Run a sweep or Monte Carlo study on all cores or a Dask cluster; resumable.
 
-``fosmc tune CONFIG.toml [--out DIR] [--trials N] [--workers N] [--quiet]``
+``fosmc tune CONFIG.toml [--out DIR] [--restart] [--trials N] [--workers N] [--quiet]``
     Search gains with Optuna; resumable; writes the best gains as TOML.
 
 ``fosmc tune --fair [--trials N] [--case 1 2] [--workers N] [--out DIR]``
@@ -496,8 +496,12 @@ def main(argv: list[str] | None = None) -> int:
         sys.stdout.flush()  # here, so that a closed pipe is caught below and not at exit
         return status
     except KeyboardInterrupt:
-        resumable = args.command in ("sweep", "tune", "reproduce")
-        msg = "interrupted; run the same command to resume" if resumable else "interrupted"
+        if args.command == "reproduce":
+            msg = "interrupted; the output folder was left as it was (nothing half-written)"
+        elif args.command == "sweep" or (args.command == "tune" and not args.fair):
+            msg = "interrupted; run the same command to resume"
+        else:
+            msg = "interrupted"
         print(msg, file=sys.stderr, flush=True)
         return 130
     except BrokenPipeError:  # the reader went away: stop quietly, and let exit not flush again

@@ -190,3 +190,31 @@ def test_full_run(tmp_path):
     result = reproduce(tmp_path, ReproduceSettings())
     assert len(result["verdicts"]) == len(claims.COMPARATIVE) + 4
     assert all(not v.verdict.endswith("(quick run)") for v in result["verdicts"])
+
+
+def test_ctrl_c_stops_within_two_seconds_and_leaves_the_folder(tmp_path):
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "r"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "fosmc.cli", "reproduce", "--quick", "--quiet", "--out", str(out)],
+        stderr=subprocess.PIPE, text=True, start_new_session=True,
+    )  # fmt: skip
+    time.sleep(12.0)  # well into the simulations (they take about 25 s)
+    assert proc.poll() is None, "finished before the interrupt"
+    t0 = time.monotonic()
+    os.killpg(proc.pid, signal.SIGINT)
+    try:
+        _, err = proc.communicate(timeout=10)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    elapsed = time.monotonic() - t0
+    assert proc.returncode == 130, err
+    assert elapsed < 2.0, elapsed
+    assert err.strip().splitlines() == [
+        "interrupted; the output folder was left as it was (nothing half-written)"
+    ]
+    assert [p.name for p in tmp_path.iterdir()] == ["r"] and not any(out.iterdir())

@@ -202,18 +202,13 @@ def _start_pool(workers: int, jobs: list[tuple]):
     """Submit the toggle jobs to ``workers`` processes (None, [] if ``workers`` is 0)."""
     if workers < 1 or not jobs:
         return None, []
-    import concurrent.futures as cf
     import multiprocessing as mp
 
     from .fair import _worker_init
 
-    pool = cf.ProcessPoolExecutor(
-        min(workers, len(jobs)),
-        mp_context=mp.get_context("spawn"),
-        initializer=_worker_init,
-        initargs=(os.getpid(),),
-    )
-    return pool, [pool.submit(_toggle_job, j) for j in jobs]
+    ctx = mp.get_context("spawn")
+    pool = ctx.Pool(min(workers, len(jobs)), initializer=_worker_init, initargs=(os.getpid(),))
+    return pool, [pool.apply_async(_toggle_job, (j,)) for j in jobs]
 
 
 def _finish_pool(pool, pending: list, jobs: list[tuple], tick) -> list[tuple]:
@@ -226,11 +221,13 @@ def _finish_pool(pool, pending: list, jobs: list[tuple], tick) -> list[tuple]:
     try:
         res = []
         for job, fut in zip(jobs, pending, strict=True):
-            res.append((job[1], fut.result()))
+            res.append((job[1], fut.get()))
             tick(f"robustness: {job[1].label}")
+        pool.close()
         return res
     finally:
-        pool.shutdown(cancel_futures=True)
+        pool.terminate()  # at once, also on Ctrl-C: the workers' jobs are not resumable
+        pool.join()
 
 
 # --- the report ----------------------------------------------------------------------------
@@ -441,7 +438,8 @@ def _reproduce_into(out: Path, st: ReproduceSettings, tick: Callable[[str], None
 
     except BaseException:
         if pool is not None:
-            pool.shutdown(wait=False, cancel_futures=True)
+            pool.terminate()
+            pool.join()
         raise
     rerun = {}
     for setting, sums in _finish_pool(pool, pending, jobs, tick):
