@@ -159,7 +159,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
 
     check_output_dir(args.out, "--out")  # before the run, not after it
     case = 2 if args.scenario is None else args.scenario
-    robot, overrides = None, None
+    robot, overrides, name = None, None, None
     where = f"Case {case}, AKB PUMA 560"
     if args.robot:
         robot = _load_robot(args.robot)
@@ -169,6 +169,9 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                              "paper's cases")  # fmt: skip
         where = (f"Case {case}, {robot.name}" if robot.n_dof == 3
                  else f"{robot.name} ({robot.n_dof} joints), joint sinusoid")  # fmt: skip
+        if robot.n_dof != 3:
+            stem = Path(args.robot).stem  # "ur5", or the URDF file's name
+            name = "".join(c if c.isalnum() else "_" for c in stem).strip("_") or "robot"
         # ATDENTSM's tuned M̄ is for the PUMA; elsewhere use half the smallest diagonal inertia
         m = float(np.min(np.diag(robot.mass_matrix(np.zeros(robot.n_dof))))) / 2
         overrides = {"ATDENTSM": {"mbar": (m,)}}
@@ -180,7 +183,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         f"control_dt {args.control_dt:g} s; every controller at its .paper() gains\n"
     )
     print(to_markdown(rows))
-    for p in write_comparison(rows, results, args.out, case):
+    for p in write_comparison(rows, results, args.out, case, name=name, title=where):
         print(f"wrote {p}")
     return 0
 

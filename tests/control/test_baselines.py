@@ -95,3 +95,14 @@ def test_compare_reports_the_start_up_and_steady_windows():
     assert r.peak_torque == max(r.peak_torque_startup, r.peak_torque_steady)
     short, _ = compare(2, horizon=0.5, names=["AFoFxNTSM"])  # no steady window in 0.5 s
     assert math.isnan(short[0].rms_steady)
+
+
+def test_comparison_files_are_named_after_what_ran(tmp_path):
+    rows, results = compare(1, horizon=0.2, names=["SMC", "NTSM"])
+    paths = write_comparison(rows, results, tmp_path, 1, name="ur5", title="ur5 (6 joints)")
+    assert sorted(p.name for p in paths) == [
+        "compare_ur5.csv", "compare_ur5.md", "compare_ur5_error.png", "compare_ur5_tau.png",
+    ]  # fmt: skip
+    assert [p.name for p in write_comparison(rows, results, tmp_path / "d", 1)][0] == (
+        "compare_case1.csv"
+    )

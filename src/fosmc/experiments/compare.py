@@ -159,12 +159,31 @@ def to_csv(rows: list[ComparisonRow]) -> str:
 
 def write_comparison(
     rows: list[ComparisonRow], results: dict[str, SimulationResult], out: str | Path,
-    case: int, fmt: str = "png",
+    case: int, fmt: str = "png", *, name: str | None = None, title: str | None = None,
 ) -> list[Path]:  # fmt: skip
-    """Write the table (CSV, Markdown) and the overlay plots into ``out``; return the paths."""
+    """Write the table (CSV, Markdown) and the overlay plots into ``out``; return the paths.
+
+    Parameters
+    ----------
+    rows, results
+        What :func:`compare` returned.
+    out : path
+        Output folder.
+    case : int
+        The paper's case that ran.
+    fmt : str
+        Figure format.
+    name : str, optional
+        File stem after ``compare_``; default ``case<case>``. Another arm than
+        the PUMA tracks no case of the paper: give its name (``compare_ur5.csv``).
+    title : str, optional
+        What ran, for the figure titles; default ``Case <case>``.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    paths = [out / f"compare_case{case}.csv", out / f"compare_case{case}.md"]
+    stem = f"compare_{name or f'case{case}'}"
+    heading = title or f"Case {case}"
+    paths = [out / f"{stem}.csv", out / f"{stem}.md"]
     atomic_write_text(paths[0], to_csv(rows))
     atomic_write_text(paths[1], to_markdown(rows))
     import matplotlib.pyplot as plt
@@ -172,7 +191,7 @@ def write_comparison(
     from ..plots import overlay, small_multiples
 
     for signal, label in (("error", "error (rad)"), ("tau", "torque (N m)")):
-        title = f"Case {case}: {label} of every controller"
+        title = f"{heading}: {label} of every controller"
         if len(results) > 3:  # many runs: one column each, not lines over each other
             fig = small_multiples(results, signal, label, title,
                                   clip_percentile=99 if signal == "tau" else None,
@@ -181,7 +200,7 @@ def write_comparison(
             fig = overlay(results, signal, label, title,
                           clip_percentile=99 if signal == "tau" else None,
                           symlog=1e-4 if signal == "error" else None, unit="N m")  # fmt: skip
-        p = out / f"compare_case{case}_{signal}.{fmt}"
+        p = out / f"{stem}_{signal}.{fmt}"
         atomic_savefig(fig, p, dpi=110)
         plt.close(fig)
         paths.append(p)
