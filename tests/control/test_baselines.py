@@ -103,6 +103,4 @@ def test_comparison_files_are_named_after_what_ran(tmp_path):
     assert sorted(p.name for p in paths) == [
         "compare_ur5.csv", "compare_ur5.md", "compare_ur5_error.png", "compare_ur5_tau.png",
     ]  # fmt: skip
-    assert [p.name for p in write_comparison(rows, results, tmp_path / "d", 1)][0] == (
-        "compare_case1.csv"
-    )
+    assert write_comparison(rows, results, tmp_path / "d", 1)[0].name == ("compare_case1.csv")
