@@ -68,3 +68,14 @@ def test_integer_input_is_still_accepted_and_unchanged():
     xi = np.arange(11)
     np.testing.assert_array_equal(fr.derivative(xi, 0.1, 0.5), fr.derivative(xi * 1.0, 0.1, 0.5))
     np.testing.assert_array_equal(arrays.gl(xi, 0.1, 0.5, False), fr.derivative(xi, 0.1, 0.5))
+
+
+@pytest.mark.parametrize("bad", [1 + 2j, np.array([1.0 + 0.5j]), True, "1.0"])
+def test_streaming_operator_refuses_non_real_samples(bad):
+    from fosmc.fractional import StreamingOperator
+
+    op = StreamingOperator(0.5, 0.1, horizon=1.0)
+    with pytest.raises(TypeError, match="must hold real numbers"):
+        op.step(bad)
+    with pytest.raises(TypeError, match="must hold real numbers"):
+        op.run(np.array([bad, bad]))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._validation import check_choice, check_positive, check_range
+from .._validation import check_choice, check_positive, check_range, check_real_array
 from . import _kernels, _plans
 from .methods import STREAMING_METHODS, check_order, convergence_order
 
@@ -141,7 +141,7 @@ class StreamingOperator:
 
     def step(self, x: float | np.ndarray) -> float | np.ndarray:
         """Feed one sample (a float, or shape (channels,)) and return the operator's value."""
-        xv = np.atleast_1d(np.asarray(x, dtype=np.float64))
+        xv = np.atleast_1d(check_real_array("x", x))  # no complex, bool or text cut silently
         if xv.shape != (self.channels,):
             raise ValueError(f"x must have shape ({self.channels},), got {xv.shape}")
         if not np.all(np.isfinite(xv)):
@@ -151,7 +151,7 @@ class StreamingOperator:
 
     def run(self, xs: np.ndarray) -> np.ndarray:
         """Feed a whole signal of shape (N, channels) (or (N,) for one channel), compiled."""
-        x = np.asarray(xs, dtype=np.float64)
+        x = check_real_array("xs", xs)
         x2 = x.reshape(x.shape[0], -1)
         if x2.shape[1] != self.channels:
             raise ValueError(f"xs must have {self.channels} channel(s), got shape {x.shape}")
