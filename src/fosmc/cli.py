@@ -133,8 +133,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     print(f"peak |tau| (N m)         : {fmt(metrics.peak_torque(res))}")
     print(f"chattering (N m/s)       : {fmt(metrics.chattering(res))}")
     print(f"control effort (N^2m^2 s): {metrics.control_effort(res):.4g}")
-    if res.gains.size and np.any(res.gains):
-        print(f"final estimates          : {fmt(res.gains[-1])}")
+    if res.adaptive.size and np.any(res.adaptive):
+        print(f"final estimates          : {fmt(res.adaptive[-1])}")
     if save is not None:
         print(f"saved {atomic_save_path(save, res.save)}")
     if plot is not None:

@@ -73,7 +73,7 @@ def overlay(
     results : dict
         Label -> result; every result must have the same number of joints.
     signal : str
-        ``"q"``, ``"error"``, ``"tau"``, ``"s"`` or ``"gains"``.
+        ``"q"``, ``"error"``, ``"tau"``, ``"s"`` or ``"adaptive"``.
     ylabel, title : str
         Axis label (with units) and figure title.
     reference : bool
@@ -115,7 +115,7 @@ def overlay(
             axes[j].plot(first.time, first.q_ref[:, j], "k--", lw=0.9,
                          label="desired q_d" if j == 0 else None)  # fmt: skip
     for j in range(n):
-        name = JOINTS[j] if signal != "gains" else f"estimate {j + 1}"
+        name = JOINTS[j] if signal != "adaptive" else f"estimate {j + 1}"
         axes[j].set_ylabel(f"{name}\n{ylabel}")
         axes[j].grid(alpha=0.3)
         if clip_percentile is not None:
@@ -156,7 +156,7 @@ def small_multiples(
     results : dict
         Label -> result; every result must have the same number of joints.
     signal : str
-        ``"q"``, ``"error"``, ``"tau"``, ``"s"`` or ``"gains"``.
+        ``"q"``, ``"error"``, ``"tau"``, ``"s"`` or ``"adaptive"``.
     ylabel, title : str
         Axis label (with units) and figure title.
     clip_percentile : float, optional

@@ -124,7 +124,7 @@ def test_closed_loop_default_unchanged():
                                rtol=1e-9)  # fmt: skip
     d = fosmc.simulate(ROBOT, control.AFoFxNTSM.paper(), scenarios.paper_case(2, 1.0),
                        dt=1e-4, control_dt=1e-3)  # fmt: skip
-    for name in ("q", "qd", "tau", "s", "gains"):
+    for name in ("q", "qd", "tau", "s", "adaptive"):
         np.testing.assert_array_equal(getattr(d, name), getattr(point, name))
 
 

@@ -47,7 +47,7 @@ def test_case2_tracks_with_finite_rms(case2):
 
 
 def test_case2_estimates_never_decrease_and_freeze_in_dead_zone(case2):
-    g = case2.gains
+    g = case2.adaptive
     dg = np.diff(g, axis=0)
     assert np.all(dg >= 0)
     # sample k holds the estimates after tick k's update, made with ‖s_k‖:
@@ -130,7 +130,7 @@ def test_result_fields_and_round_trip(tmp_path, case2):
     n = case2.time.size
     for name in ("q", "qd", "q_ref", "error", "tau", "s"):
         assert getattr(case2, name).shape == (n, 3)
-    assert case2.V.shape == (n,) and case2.gains.shape == (n, 3)
+    assert case2.V.shape == (n,) and case2.adaptive.shape == (n, 3)
     back = fosmc.load(case2.save(tmp_path / "run.npz"))
     np.testing.assert_array_equal(back.q, case2.q)
     assert back.settings["controller"] == "AFoFxNTSM"

@@ -20,7 +20,7 @@ def _fields(**changes):
     good = {
         "time": np.arange(N) * 0.1,
         **{k: np.zeros((N, NDOF)) for k in ("q", "qd", "q_ref", "tau", "s")},
-        "gains": np.zeros((N, 2)),
+        "adaptive": np.zeros((N, 2)),
         "settings": json.dumps({"controller": "X", "dt": 0.1}),
     }
     out = good | changes
@@ -46,16 +46,33 @@ def test_a_valid_file_round_trips(tmp_path):
     path = res.save(tmp_path / "ok.npz")
     for back in (SimulationResult.load(path), fosmc.load(path)):
         np.testing.assert_array_equal(back.time, res.time)
-        np.testing.assert_array_equal(back.gains, res.gains)
+        np.testing.assert_array_equal(back.adaptive, res.adaptive)
         assert back.settings == res.settings
 
 
 def test_no_adaptive_estimates_is_valid(tmp_path):
-    back = SimulationResult.load(_write(tmp_path, gains=np.zeros((N, 0))))
-    assert back.gains.shape == (N, 0)
+    back = SimulationResult.load(_write(tmp_path, adaptive=np.zeros((N, 0))))
+    assert back.adaptive.shape == (N, 0)
 
 
-@pytest.mark.parametrize("field", ["time", "q", "gains", "settings"])
+def test_a_file_from_before_the_rename_loads(tmp_path):
+    """Files written when the adaptive estimates were called ``gains`` still load."""
+    old = _fields()
+    old["gains"] = old.pop("adaptive") + 1.0
+    path = tmp_path / "old.npz"
+    np.savez(path, **old)
+    back = SimulationResult.load(path)
+    np.testing.assert_array_equal(back.adaptive, old["gains"])
+
+
+def test_gains_is_a_deprecated_alias_of_adaptive(tmp_path):
+    back = SimulationResult.load(_write(tmp_path))
+    with pytest.warns(DeprecationWarning, match="use SimulationResult.adaptive"):
+        alias = back.gains
+    assert alias is back.adaptive
+
+
+@pytest.mark.parametrize("field", ["time", "q", "adaptive", "settings"])
 def test_missing_field(tmp_path, field):
     _refused(_write(tmp_path, **{field: None}), rf"missing field\(s\) {field}; a result holds")
 
@@ -75,8 +92,8 @@ def test_missing_and_extra_fields_are_both_named(tmp_path):
         ({"time": np.arange(N + 1) * 0.1}, r"time has 12 samples .* q must have shape \(12, 3\)"),
         ({"qd": np.zeros((N, 2))}, r"qd must have shape \(11, 3\), got \(11, 2\)"),
         ({"tau": np.zeros((N - 1, NDOF))}, r"tau must have shape \(11, 3\), got \(10, 3\)"),
-        ({"gains": np.zeros((N - 1, 2))}, r"gains must have shape \(11, k\), got \(10, 2\)"),
-        ({"gains": np.zeros(N)}, r"gains must have shape \(11, k\), got \(11,\)"),
+        ({"adaptive": np.zeros((N - 1, 2))}, r"adaptive must have shape \(11, k\), got \(10, 2\)"),
+        ({"adaptive": np.zeros(N)}, r"adaptive must have shape \(11, k\), got \(11,\)"),
         ({"q": np.zeros(N)}, r"q must have shape \(N, n_dof\)"),
         ({"time": np.zeros((N, 1))}, r"time must have shape \(N,\)"),
         ({"time": np.arange(N)[::-1] * 0.1}, r"time must increase"),
@@ -87,7 +104,7 @@ def test_inconsistent_shapes(tmp_path, changes, match):
 
 
 @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
-@pytest.mark.parametrize("field", ["time", "q", "tau", "gains"])
+@pytest.mark.parametrize("field", ["time", "q", "tau", "adaptive"])
 def test_non_finite_values(tmp_path, field, bad):
     arr = _fields()[field].copy()
     arr[-1, ...] = bad

@@ -83,7 +83,7 @@ def adaptation_report(
     dt = float(res.time[1] - res.time[0])
     _, bound = uncertainty_norm(res, robot, scenario, stride)
     idx = np.arange(0, res.time.size, int(stride))
-    lh = res.gains
+    lh = res.adaptive
     est = lh[:, 0] + lh[:, 1] * np.linalg.norm(res.q, axis=1) + lh[:, 2] * np.sum(res.qd**2, axis=1)
     return {
         "time_outside": float(np.count_nonzero(outside) * dt),

@@ -303,7 +303,7 @@ def evaluate(
     except SimulationDiverged as exc:
         return {"status": "diverged", "reason": str(exc)}
     out: dict[str, Any] = {"status": "ok", **metrics.summary(res, t_w)}
-    out["l_hat_final"] = [float(v) for v in res.gains[-1]]
+    out["l_hat_final"] = [float(v) for v in res.adaptive[-1]]
     return out
 
 

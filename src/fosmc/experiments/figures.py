@@ -73,9 +73,9 @@ def paper_figures(runs, sweep, bounds, st, out: Path) -> dict[str, Path]:
         for k, (signal, label, kw) in enumerate(spec):
             n = fig0 + k
             save(overlay(pair, signal, label, f"Figure {n}. {FIGURES[n]}", **kw), f"fig{n:02d}")
-    save(overlay({"AFoFxNTSM": runs["case2/AFoFxNTSM"]}, "gains", "l̂",
+    save(overlay({"AFoFxNTSM": runs["case2/AFoFxNTSM"]}, "adaptive", "l̂",
                  f"Figure 11. {FIGURES[11]}"), "fig11")  # fmt: skip
-    save(overlay({"ATDENTSM": runs["case2/ATDENTSM"]}, "gains", "K̂ (rad/s²)",
+    save(overlay({"ATDENTSM": runs["case2/ATDENTSM"]}, "adaptive", "K̂ (rad/s²)",
                  f"Figure 12. {FIGURES[12]}"), "fig12")  # fmt: skip
 
     fig, ax = plt.subplots(figsize=(7, 4), layout="constrained")

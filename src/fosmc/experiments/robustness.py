@@ -143,7 +143,7 @@ def setting_scenario(case: int, setting: Setting):
 
 
 def _drift(res: SimulationResult) -> float:
-    g = res.gains
+    g = res.adaptive
     half = g[g.shape[0] // 2]
     return float(np.max((g[-1] - half) / np.maximum(np.abs(g[-1]), 1e-300)))
 
@@ -198,7 +198,7 @@ def run_summaries(
             out[name] = {"status": "diverged", "reason": str(exc)}
             continue
         m = {"status": "ok", **metrics.summary(res, t_w), "l_hat_growth": _drift(res)}
-        m["l_hat_final"] = res.gains[-1].tolist()
+        m["l_hat_final"] = res.adaptive[-1].tolist()
         late = res.time > res.time[-1] / 2
         m["max_err_second_half"] = float(np.max(np.abs(res.error[late])))
         out[name] = m

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import warnings
 import zipfile
 import zlib
 from pathlib import Path
@@ -37,8 +38,11 @@ class SimulationResult:
     q, qd, q_ref : joint positions, velocities and the reference, rad and rad/s.
     tau : torque applied over [t, t + dt), N m (held between control ticks).
     s : sliding variable of the last control tick.
-    gains : (N, k)
-        Adaptive estimates (l̂1..l̂3 for AFoFxNTSM), constant for others.
+    adaptive : (N, k)
+        The controller's adaptive estimates (l̂1..l̂3 of eq. 34 for AFoFxNTSM,
+        K̂ for ATDENTSM); k = 0 for controllers without any. (Named ``gains``
+        before; :attr:`gains` is a deprecated alias. ``settings["gains"]``
+        holds the controller's gains.)
     settings : dict
         Controller, scenario, dt, control_dt, horizon, and options.
     """
@@ -49,8 +53,16 @@ class SimulationResult:
     q_ref: np.ndarray
     tau: np.ndarray
     s: np.ndarray
-    gains: np.ndarray
+    adaptive: np.ndarray
     settings: dict[str, Any]
+
+    @property
+    def gains(self) -> np.ndarray:
+        """Deprecated alias of :attr:`adaptive` (the adaptive estimates, not the gains)."""
+        warnings.warn("SimulationResult.gains is deprecated: use SimulationResult.adaptive (the "
+                      "adaptive estimates; settings['gains'] holds the controller's gains)",
+                      DeprecationWarning, stacklevel=2)  # fmt: skip
+        return self.adaptive
 
     @property
     def error(self) -> np.ndarray:
@@ -71,8 +83,8 @@ class SimulationResult:
             arr = getattr(self, name)
             for j in range(arr.shape[1]):
                 cols[f"{name}{j + 1}"] = arr[:, j]
-        for j in range(self.gains.shape[1]):
-            cols[f"gain{j + 1}"] = self.gains[:, j]
+        for j in range(self.adaptive.shape[1]):
+            cols[f"gain{j + 1}"] = self.adaptive[:, j]
         cols["V"] = self.V
         return pd.DataFrame(cols, index=pd.Index(self.time, name="time"))
 
@@ -90,7 +102,8 @@ class SimulationResult:
         return path if path.suffix == ".npz" else path.with_suffix(path.suffix + ".npz")
 
 
-_ARRAYS = ("time", "q", "qd", "q_ref", "tau", "s", "gains")
+_ARRAYS = ("time", "q", "qd", "q_ref", "tau", "s", "adaptive")
+_OLD_NAMES = {"gains": "adaptive"}  # files written before the rename
 _FIELDS = frozenset((*_ARRAYS, "settings"))
 
 
@@ -113,7 +126,11 @@ def _read(path: Path) -> dict[str, np.ndarray]:
         if not isinstance(z, np.lib.npyio.NpzFile):
             raise _Bad(f"not a .npz archive but a single .npy array of shape {np.shape(z)}")
         with z:
-            names = set(z.files)
+            stored = {k: k for k in z.files}  # field name -> name in the file
+            for old, new in _OLD_NAMES.items():
+                if old in stored and new not in stored:
+                    stored[new] = stored.pop(old)
+            names = set(stored)
             missing, extra = sorted(_FIELDS - names), sorted(names - _FIELDS)
             if missing or extra:
                 parts = ([f"missing field(s) {', '.join(missing)}"] if missing else []) + (
@@ -124,7 +141,7 @@ def _read(path: Path) -> dict[str, np.ndarray]:
             out = {}
             for k in sorted(_FIELDS):
                 try:
-                    out[k] = z[k]
+                    out[k] = z[stored[k]]
                 except ValueError as exc:  # object arrays, refused without pickle
                     raise _Bad(f"field {k!r} cannot be read: {exc}") from None
                 except (OSError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
@@ -169,9 +186,9 @@ def _arrays(data: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         if out[k].shape != (N, n):
             raise _Bad(f"inconsistent shapes: time has {N} samples and q {n} joints, so {k} "
                        f"must have shape ({N}, {n}), got {out[k].shape}")  # fmt: skip
-    g = out["gains"]
+    g = out["adaptive"]
     if g.ndim != 2 or g.shape[0] != N:
-        raise _Bad(f"inconsistent shapes: time has {N} samples, so gains must have shape "
+        raise _Bad(f"inconsistent shapes: time has {N} samples, so adaptive must have shape "
                    f"({N}, k), got {g.shape}")  # fmt: skip
     return out
 
@@ -200,7 +217,8 @@ def load(path: str | Path) -> SimulationResult:
         unexpected field; an array that is not real numbers, holds a NaN or
         infinite value, or whose shape disagrees with the others (``time``
         (N,), increasing; ``q``, ``qd``, ``q_ref``, ``tau``, ``s`` (N, n_dof);
-        ``gains`` (N, k)); ``settings`` that is not a JSON object.
+        ``adaptive`` (N, k), read from ``gains`` in a file written before the
+        rename); ``settings`` that is not a JSON object.
     """
     path = Path(path)
     try:
