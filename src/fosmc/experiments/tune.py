@@ -40,34 +40,73 @@ from typing import Any
 
 import numpy as np
 
-from .. import control, metrics, scenarios
+from .. import control, metrics
 from ..sim import SimulationDiverged, simulate
 from ._io import atomic_savefig, atomic_write_text, folder_lock
-from .sweep import (
-    ConfigError,
-    RunSpec,
-    Sweep,
-    _is_real,
-    _proc_start,
-    _robot,
-    check_fingerprint,
-    check_gains,
+from .checks import ConfigError, check_gains, describe, is_real, read_toml
+from .config import Sweep
+from .config_toml import SECTIONS, check_sections, from_dict
+from .executors import (
     cleanup_shielded,
-    config_dict,
-    describe,
-    from_dict,
-    read_toml,
+    proc_start,
     require,
     sigint_blocked,
     stop_processes,
     worker_init,
 )
+from .plan import nominal_setup
+from .runfiles import check_fingerprint, config_dict
 
 __all__ = ["gains_from_toml", "objective_value", "tune"]
 
 WEIGHTS = ("rms", "chattering", "effort")
 PENALTY = 1e9  # the objective stored for a trial whose run diverged or whose gains are invalid
 OUTPUTS = ("best_gains.toml", "trials.csv", "history.png")
+TUNE_KEYS = frozenset({"trials", "weights", "study", "seed"})
+_SWEEP_ONLY = ("does not apply to fosmc tune: each trial runs the nominal plant of the case (no "
+               "perturbation, scaling or initial offset; the Monte Carlo belongs to fosmc sweep) "
+               "and [tune] has its own seed; remove it")  # fmt: skip
+_REFUSED = {
+    key: _SWEEP_ONLY
+    for key in (
+        "sweep",
+        "robot.perturbation",
+        "scenario.disturbance_scale",
+        "scenario.uncertainty_scale",
+        "scenario.initial_error",
+    )
+}
+
+
+def read_config(data: dict, src: str) -> tuple[Sweep, dict]:
+    """A tune file's configuration and its checked ``[tune]`` section.
+
+    The file has the sweep's sections but ``[sweep]``, with ``[tune]`` and
+    without the keys of the Monte Carlo draws; the sweep's schema checks the
+    rest.
+
+    Parameters
+    ----------
+    data : dict
+        The parsed file.
+    src : str
+        Its name, for messages.
+
+    Returns
+    -------
+    sw : Sweep
+        The configuration (its axes are the search space).
+    options : dict
+        ``trials``, ``weights``, ``study`` and ``seed``.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, the key path and the reason.
+    """
+    check_sections(data, src, {**SECTIONS, "tune": TUNE_KEYS}, _REFUSED)
+    sw = from_dict({k: v for k, v in data.items() if k != "tune"}, src, refused=_REFUSED)
+    return sw, _tune_options(data, src)
 
 
 def _tune_options(data: dict, src: str) -> dict:
@@ -80,7 +119,7 @@ def _tune_options(data: dict, src: str) -> dict:
         if k not in WEIGHTS:
             raise ConfigError(src, f"tune.weights.{k}",
                               f"unknown weight; valid are {', '.join(WEIGHTS)}")  # fmt: skip
-        if not _is_real(v) or not math.isfinite(v) or v < 0:
+        if not is_real(v) or not math.isfinite(v) or v < 0:
             raise ConfigError(src, f"tune.weights.{k}",
                               f"must be a finite number >= 0, got {describe(v)}")  # fmt: skip
     weights = {"rms": 1.0, "chattering": 0.0, "effort": 0.0} | {k: float(v) for k, v in w.items()}
@@ -111,15 +150,10 @@ def objective_value(sw: Sweep, gains: dict, weights: dict) -> float:
         ctrl = control.get(sw.controller).paper().replace(**gains)
     except ValueError:
         return math.inf
-    spec = RunSpec(0, 0, gains, [1.0] * 23, [1.0] * 3, [1.0] * 5, 1.0, 1.0, [0.0] * 3)
-    plant, nominal = _robot(sw, spec)
-    if plant.n_dof == 3:
-        sc = scenarios.paper_case(sw.case, sw.horizon)
-    else:  # another arm: a joint sinusoid, as in a sweep
-        sc = scenarios.joint_sinusoid(plant.n_dof, horizon=sw.horizon)
+    run = nominal_setup(sw)
     try:
-        res = simulate(plant, ctrl, sc, dt=sw.dt, control_dt=sw.control_dt, nominal=nominal,
-                       q_bound=sw.q_bound)  # fmt: skip
+        res = simulate(run.plant, ctrl, run.scenario, dt=sw.dt, control_dt=sw.control_dt,
+                       nominal=run.nominal, q_bound=sw.q_bound)  # fmt: skip
     except SimulationDiverged:
         return math.inf
     j = weights["rms"] * float(np.mean(metrics.rms(res)))
@@ -215,7 +249,7 @@ def _fail_running(study) -> None:
 def _parallel(sw, url, opts, seeds, remaining, progress_tick) -> None:
     ctx = mp.get_context("spawn")
     left, done, errors = ctx.Value("q", remaining), ctx.Value("q", 0), ctx.SimpleQueue()
-    me, start = os.getpid(), _proc_start(os.getpid())
+    me, start = os.getpid(), proc_start(os.getpid())
     procs = [ctx.Process(target=_worker, args=(sw, url, opts["study"], s, opts["weights"], left,
                                                done, errors, me, start), daemon=True)
              for s in seeds]  # fmt: skip
@@ -306,11 +340,9 @@ def tune(
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     config = Path(config)
     src = str(config)
-    data = read_toml(config)
-    sw = from_dict(data, src, "tune")
+    sw, opts = read_config(read_toml(config), src)
     if not (sw.random or sw.grid):
         raise ConfigError(src, "axes", "tuning needs at least one axis to search")
-    opts = _tune_options(data, src)
     total = trials or opts["trials"]
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

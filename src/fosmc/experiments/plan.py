@@ -1,0 +1,244 @@
+"""The run plan of a sweep, and what each run draws when it starts.
+
+The plan is the cartesian product of the grid axes, each point repeated
+``runs`` times. Run ``i`` has its own random generator, the ``i``-th child
+of ``SeedSequence(seed)``, so that a run gives the same result wherever and
+whenever it is executed. The plan draws the run's random axes from it; the
+run itself then draws, from the same generator and in this order: the
+robot's parameter perturbation, the disturbance and uncertainty scales, and
+the initial offset of each of the robot's joints. The spec holds the
+generator's state between the two, which keeps it of one size for every
+robot.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .. import robots, scenarios
+from ..robots import Manipulator
+from .registry import make_robot
+
+if TYPE_CHECKING:
+    from ..scenarios import Scenario
+    from .config import Sweep
+
+__all__ = ["RunDraws", "RunSpec", "nominal_setup", "plan_runs", "run_setup"]
+
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+    """Everything that defines one run (JSON-serialisable).
+
+    Parameters
+    ----------
+    index : int
+        The run's index in the plan.
+    seed : int
+        The seed of the run's simulation (measurement noise).
+    gains : dict
+        The run's gains over the controller's ``.paper()``.
+    draws : dict
+        The state of the run's generator once its random axes are drawn
+        (``numpy.random.PCG64().state``): the robot's perturbation, the scales
+        and the initial offset are drawn from it by :func:`run_setup`.
+    """
+
+    index: int
+    seed: int
+    gains: dict
+    draws: dict
+
+    def generator(self) -> np.random.Generator:
+        """A generator at the state :attr:`draws` (a new one at each call).
+
+        Returns
+        -------
+        numpy.random.Generator
+            The run's generator, positioned after its random axes.
+        """
+        bits = np.random.PCG64()
+        bits.state = self.draws
+        return np.random.Generator(bits)
+
+
+@dataclasses.dataclass(frozen=True)
+class RunDraws:
+    """What a run drew when it started, and what it simulates.
+
+    Parameters
+    ----------
+    plant : Manipulator
+        The true (perturbed) plant.
+    nominal : Manipulator
+        The model the controller is given.
+    scenario : Scenario
+        The reference, disturbances and initial state.
+    disturbance_scale, uncertainty_scale : float
+        The scaling of τ_d and τ_f (1 outside the paper's case).
+    """
+
+    plant: Manipulator
+    nominal: Manipulator
+    scenario: Scenario
+    disturbance_scale: float
+    uncertainty_scale: float
+
+
+def _product(lists: Sequence[Sequence]) -> Iterable[tuple]:
+    if not lists:
+        yield ()
+        return
+    for head in lists[0]:
+        for tail in _product(lists[1:]):
+            yield (head, *tail)
+
+
+def plan_runs(sw: Sweep) -> list[RunSpec]:
+    """Every run of the sweep, in index order (deterministic).
+
+    Parameters
+    ----------
+    sw : Sweep
+        A validated sweep.
+
+    Returns
+    -------
+    list of RunSpec
+        ``sw.n_runs`` specs, run 0 first.
+    """
+    keys = list(sw.grid)
+    points = [dict(zip(keys, combo, strict=True)) for combo in _product([sw.grid[k] for k in keys])]
+    children = np.random.SeedSequence(sw.seed).spawn(sw.n_runs)
+    specs = []
+    for idx, child in enumerate(c for c in children):
+        rng = np.random.default_rng(child)
+        gains = dict(sw.gains) | points[idx // sw.runs]
+        for k, (lo, hi, log) in sw.random.items():
+            u = rng.uniform(math.log(lo), math.log(hi)) if log else rng.uniform(lo, hi)
+            gains[k] = float(math.exp(u)) if log else float(u)
+        specs.append(RunSpec(index=idx, seed=int(child.generate_state(1)[0]), gains=gains,
+                             draws=rng.bit_generator.state))  # fmt: skip
+    return specs
+
+
+def _friction(sw: Sweep, factors: np.ndarray) -> dict[str, Any]:
+    return {key: (np.asarray(v) * factors).tolist() if v else None
+            for key, v in (("viscous", sw.viscous), ("coulomb", sw.coulomb))}  # fmt: skip
+
+
+def perturbed_plant(sw: Sweep, nominal: Manipulator, rng: np.random.Generator | None
+                    ) -> Manipulator:  # fmt: skip
+    """The true plant: the nominal robot with the sweep's friction, perturbed.
+
+    Every factor is drawn from U(1 - p, 1 + p), ``p = sw.perturbation``: the
+    AKB PUMA's 23 inertial constants, 3 rotor inertias and 5 gravity terms
+    (in that order); a Corke model's link masses and inertias take the first
+    3 gravity factors; a URDF robot's link masses and inertias take the first
+    inertial factors. Friction is scaled with the rotor factors.
+
+    Parameters
+    ----------
+    sw : Sweep
+        The sweep (perturbation and friction).
+    nominal : Manipulator
+        The nominal robot, from :func:`fosmc.experiments.registry.make_robot`.
+    rng : numpy.random.Generator or None
+        The run's generator; None for the unperturbed plant (every factor 1).
+
+    Returns
+    -------
+    Manipulator
+        A new model.
+    """
+    p = sw.perturbation
+    n = nominal.n_dof
+
+    def draw(size: int) -> np.ndarray:
+        return np.ones(size) if rng is None else rng.uniform(1 - p, 1 + p, size)
+
+    k_inertia, k_motor, k_gravity = draw(23), draw(3), draw(5)
+    if isinstance(nominal, robots.Puma560):
+        return robots.Puma560(
+            nominal.inertia_constants * k_inertia,
+            nominal.motor_inertia * k_motor,
+            nominal.gravity_terms * k_gravity,
+            **_friction(sw, k_motor),
+        )
+    if isinstance(nominal, robots.DHRobot):
+        links = [dataclasses.replace(lk, mass=lk.mass * s,
+                                     inertia=np.asarray(lk.inertia_matrix()) * s)
+                 for lk, s in zip(nominal.links, k_gravity[:n], strict=True)]  # fmt: skip
+        return robots.DHRobot(links, nominal.gravity_vector, nominal.name, **_friction(sw, k_motor))
+    k = k_inertia[:n]
+    arrays = {
+        "parent": nominal.parent, "R0": nominal.R0, "p0": nominal.p0, "axis": nominal.axis,
+        "mass": nominal.masses * k, "com": nominal.coms,
+        "inertia": nominal.inertias * k[:, None, None], "armature": nominal.armature,
+    }  # fmt: skip
+    k_friction = k_motor[:n] if n <= 3 else draw(n)
+    return robots.URDFRobot(arrays, nominal.gravity_vector, nominal.joint_names, nominal.name,
+                            **_friction(sw, k_friction))  # fmt: skip
+
+
+def _scenario(sw: Sweep, n_dof: int, rng: np.random.Generator | None) -> tuple[Scenario, float,
+                                                                               float]:  # fmt: skip
+    if sw.scenario == "joint_sinusoid":
+        sc = scenarios.joint_sinusoid(n_dof, horizon=sw.horizon)
+        if rng is not None and sw.initial_error > 0:
+            offset = rng.uniform(-sw.initial_error, sw.initial_error, n_dof)
+            sc = sc.replace(q0=sc.q0 + offset)
+        return sc, 1.0, 1.0
+    sc = scenarios.paper_case(sw.case, sw.horizon)
+    if rng is None:
+        return sc, 1.0, 1.0
+    dist = float(rng.uniform(*sw.disturbance_scale))
+    unc = float(rng.uniform(*sw.uncertainty_scale))
+    offset = rng.uniform(-sw.initial_error, sw.initial_error, n_dof)
+    ext = np.array([unc, dist]) * (sw.case == 2)
+    return sc.replace(q0=sc.q0 + offset, external_params=ext), dist, unc
+
+
+def run_setup(sw: Sweep, spec: RunSpec) -> RunDraws:
+    """Draw what run ``spec`` needs from its generator; build its plant and scenario.
+
+    Parameters
+    ----------
+    sw : Sweep
+        The sweep.
+    spec : RunSpec
+        One run of its plan.
+
+    Returns
+    -------
+    RunDraws
+        The plant, the nominal model, the scenario and the drawn scales.
+    """
+    rng = spec.generator()
+    nominal = make_robot(sw.robot)
+    plant = perturbed_plant(sw, nominal, rng)
+    sc, dist, unc = _scenario(sw, nominal.n_dof, rng)
+    return RunDraws(plant, nominal, sc, dist, unc)
+
+
+def nominal_setup(sw: Sweep) -> RunDraws:
+    """The unperturbed run of ``sw``: the plant with its friction, the scenario as it is.
+
+    Parameters
+    ----------
+    sw : Sweep
+        The configuration (``fosmc tune`` scores its trials on this run).
+
+    Returns
+    -------
+    RunDraws
+        Every scale 1, no initial offset.
+    """
+    nominal = make_robot(sw.robot)
+    sc, dist, unc = _scenario(sw, nominal.n_dof, None)
+    return RunDraws(perturbed_plant(sw, nominal, None), nominal, sc, dist, unc)
