@@ -19,12 +19,12 @@ from pathlib import Path
 import numpy as np
 
 from fosmc.robots import puma560_corke
-from fosmc.robots.dh import _dh_transform
+from fosmc.robots.dh import dh_transform
 
 
 def _fixed(lk) -> np.ndarray:
     """The joint-independent part Tz(d) Tx(a) Rx(alpha) of a standard-DH transform."""
-    return _dh_transform(lk.d, lk.a, lk.alpha, 0.0)
+    return dh_transform(lk.d, lk.a, lk.alpha, 0.0)
 
 
 def main() -> None:

@@ -17,12 +17,27 @@ Algorithms", 2008, §5.3) and M from the composite-rigid-body algorithm
 (Featherstone 2008, §6.2), written with 3-vectors: the composite inertia of a
 subtree about its joint's origin, and the force and moment that a unit
 acceleration of that joint needs, carried up to each ancestor.
+
+:func:`tree_mass_bias` is the compiled kernel of such a tree (of a
+:class:`~fosmc.robots.URDFRobot`, and of a :class:`~fosmc.robots.DHRobot`
+lowered to one), on the flat vector that :func:`flatten_tree` packs and
+:func:`unpack_tree` reads back.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+
 import numpy as np
 from numba import njit
+
+from .kernels import add_friction
+
+# The tree arrays in the order of the parameter vector, and the shape of one joint's entry.
+TREE_FIELDS: dict[str, tuple[int, ...]] = {
+    "parent": (), "R0": (3, 3), "p0": (3,), "axis": (3,), "mass": (), "com": (3,),
+    "inertia": (3, 3), "armature": (),
+}  # fmt: skip
 
 
 @njit(cache=True, inline="always")
@@ -195,3 +210,70 @@ def crba(parent, R, p0, axis, mass, com, inertia, armature, M, ws):
             ai = axis[i]
             M[i, j] = ai[0] * nm[0] + ai[1] * nm[1] + ai[2] * nm[2]
             M[j, i] = M[i, j]
+
+
+# --- the compiled kernel and its parameter vector --------------------------------------------
+# params = [n, gravity (3), then each field of TREE_FIELDS for every joint (n x its size),
+#           viscous B (n), Coulomb T_c (n)]; tree_mass_bias walks the same offsets.
+def flatten_tree(arrays: Mapping[str, object], gravity: object, viscous: object,
+                 coulomb: object) -> np.ndarray:  # fmt: skip
+    """The flat parameter vector of :func:`tree_mass_bias` from the tree arrays."""
+    a = arrays
+    n = len(a["mass"])
+    return np.concatenate([
+        [n], gravity, np.asarray(a["parent"], float), np.ravel(a["R0"]), np.ravel(a["p0"]),
+        np.ravel(a["axis"]), a["mass"], np.ravel(a["com"]), np.ravel(a["inertia"]),
+        a["armature"], viscous, coulomb,
+    ])  # fmt: skip
+
+
+def unpack_tree(params: object) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray,
+                                         np.ndarray]:  # fmt: skip
+    """``(arrays, gravity, viscous, coulomb)`` of a vector from :func:`flatten_tree`."""
+    p = np.asarray(params, dtype=float)
+    if p.ndim != 1 or p.size < 1 or p[0] != int(p[0]) or p[0] < 1:
+        raise ValueError("params must be a vector that starts with the number of joints")
+    n = int(p[0])
+    per_joint = sum(int(np.prod(shape)) for shape in TREE_FIELDS.values()) + 2
+    if p.size != 4 + n * per_joint:
+        raise ValueError(f"params of {n} joints must hold {4 + n * per_joint} values, "
+                         f"got {p.size}")  # fmt: skip
+    arrays, o = {}, 4
+    for key, shape in TREE_FIELDS.items():
+        size = n * int(np.prod(shape))
+        arrays[key] = p[o : o + size].reshape((n, *shape)).copy()
+        o += size
+    return arrays, p[1:4].copy(), p[o : o + n].copy(), p[o + n : o + 2 * n].copy()
+
+
+@njit(cache=True, _nrt=True)  # allocates its scratch; _nrt set so the loop cannot unset it
+def tree_mass_bias(p, q, qd, M, h):
+    """Joint tree: M by CRBA and h by RNEA, the rotations computed once."""
+    n = q.shape[0]
+    o = 4
+    parent = p[o : o + n]
+    o += n
+    R0 = p[o : o + 9 * n].reshape((n, 3, 3))
+    o += 9 * n
+    p0 = p[o : o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    axis = p[o : o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    mass = p[o : o + n]
+    o += n
+    com = p[o : o + 3 * n].reshape((n, 3))
+    o += 3 * n
+    inertia = p[o : o + 9 * n].reshape((n, 3, 3))
+    o += 9 * n
+    arm = p[o : o + n]
+    o += n
+    ws = np.empty(9 * n + 13 * n + 15 * n + n)  # one allocation for all the scratch
+    R = ws[: 9 * n].reshape((n, 3, 3))
+    wc = ws[9 * n : 22 * n].reshape((n, 13))
+    wr = ws[22 * n : 37 * n].reshape((5 * n, 3))
+    zero = ws[37 * n :]
+    zero[:] = 0.0
+    kinematics(R0, axis, q, R)
+    crba(parent, R, p0, axis, mass, com, inertia, arm, M, wc)
+    rnea(parent, R, p0, axis, mass, com, inertia, arm, qd, zero, p[1:4], h, wr)
+    add_friction(p[o : o + n], p[o + n : o + 2 * n], qd, h)

@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["Manipulator", "RecursiveModel"]
+__all__ = ["Manipulator", "RecursiveModel", "perturbation_factors"]
 
 
 def _as_state(name: str, x: object, n: int) -> tuple[np.ndarray, bool]:
@@ -28,6 +28,44 @@ def _as_state(name: str, x: object, n: int) -> tuple[np.ndarray, bool]:
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be finite, got {x!r}")
     return a, single
+
+
+def perturbation_factors(
+    rng: np.random.Generator, scale: float, sizes: tuple[int, ...]
+) -> list[np.ndarray]:
+    """Independent factors from U(1 - scale, 1 + scale): one ``rng.uniform`` call per size.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        The source of the draws (nothing else: a seed or a legacy ``RandomState``
+        would hide where the randomness comes from).
+    scale : float
+        The relative spread, in [0, 1), so that every factor is positive.
+    sizes : tuple of int
+        The number of factors of each block, drawn in this order.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        One array of factors per block.
+
+    Raises
+    ------
+    TypeError
+        If ``rng`` is not a ``numpy.random.Generator``, or ``scale`` is not a real number.
+    ValueError
+        If ``scale`` is not finite and in [0, 1).
+    """
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator (np.random.default_rng(seed)), "
+                        f"got {type(rng).__name__}")  # fmt: skip
+    if isinstance(scale, bool) or not isinstance(scale, (int, float, np.integer, np.floating)):
+        raise TypeError(f"scale must be a real number, got {type(scale).__name__}")
+    s = float(scale)
+    if not 0.0 <= s < 1.0:
+        raise ValueError(f"scale must lie in [0, 1), got {scale!r}")
+    return [rng.uniform(1 - s, 1 + s, n) for n in sizes]
 
 
 class Manipulator(ABC):
@@ -73,6 +111,16 @@ class Manipulator(ABC):
     def kernel(self):
         """The compiled dynamics of this model, see :mod:`fosmc.robots.kernels`."""
         raise NotImplementedError(f"{type(self).__name__} has no compiled kernel")
+
+    def perturbed(self, rng: np.random.Generator, scale: float) -> Manipulator:
+        """A copy whose inertial constants are scaled by factors drawn from ``rng``.
+
+        Each factor is independent and uniform on [1 - scale, 1 + scale]; each
+        model documents which constants it scales, and in which order it draws,
+        so that one state of ``rng`` gives one robot (see
+        :func:`perturbation_factors`).
+        """
+        raise NotImplementedError(f"{type(self).__name__} cannot be perturbed")
 
     # --- batching ---------------------------------------------------------------------
     def _map(self, fn: Callable, shape: tuple, names: tuple, *args: object) -> np.ndarray:

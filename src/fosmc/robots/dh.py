@@ -2,19 +2,21 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _rnea
-from .base import RecursiveModel
+from . import _rnea, _tree
+from .base import RecursiveModel, perturbation_factors
+from .kernels import DynamicsKernel
 
-__all__ = ["DHLink", "DHRobot"]
+__all__ = ["DHLink", "DHRobot", "dh_transform"]
 
 
-def _dh_transform(d: float, a: float, alpha: float, theta: float) -> np.ndarray:
-    """Standard DH: Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
+def dh_transform(d: float, a: float, alpha: float, theta: float) -> np.ndarray:
+    """The standard-DH homogeneous transform Rz(theta) Tz(d) Tx(a) Rx(alpha), (4, 4)."""
     ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
     return np.array(
         [
@@ -114,17 +116,55 @@ class DHRobot(RecursiveModel):
         """(dh, mass, com, inertia, armature): the flat arrays of the compiled kernels."""
         return self.dh, self.masses, self.coms, self.inertias, self.armature
 
-    def kernel(self):
-        """Compiled dynamics: the arm as a joint tree (:func:`fosmc.robots.kernels.tree_mass_bias`).
+    def kernel(self) -> DynamicsKernel:
+        """Compiled dynamics: the arm as a joint tree (:func:`fosmc.robots._tree.tree_mass_bias`).
 
         The tree kernel (RNEA for h, CRBA for M) is a little faster than the DH
         recursion, which needs n + 1 RNEA passes for M; the Python methods keep
-        the DH recursion, so that the two implementations check each other.
+        the DH recursion, so that the two implementations check each other. The
+        parameters are those of the tree (:func:`fosmc.robots._tree.flatten_tree`):
+        ``URDFRobot.from_params`` rebuilds the same dynamics from them.
         """
-        from .kernels import DynamicsKernel, flatten_tree, tree_mass_bias
+        p = _tree.flatten_tree(self.tree_arrays(), self.gravity_vector, self.viscous,
+                               self.coulomb)  # fmt: skip
+        return DynamicsKernel(_tree.tree_mass_bias, p, self.n_dof)
 
-        p = flatten_tree(self.tree_arrays(), self.gravity_vector, self.viscous, self.coulomb)
-        return DynamicsKernel(tree_mass_bias, p, self.n_dof)
+    def perturbed(self, rng: np.random.Generator, scale: float) -> DHRobot:
+        """A copy with each link's mass and inertia, and each joint's rotor and friction, scaled.
+
+        Drawn from ``rng`` in this order, each block by one ``rng.uniform`` call
+        on [1 - scale, 1 + scale]: n link factors (link i's mass and inertia
+        tensor scaled together, its geometry and centre of mass kept), then n
+        joint factors (joint i's motor inertia Jm, so its armature G² Jm, and
+        its viscous and Coulomb friction). A body whose mass and inertia are
+        scaled by one positive factor stays a rigid body, so M stays positive
+        definite.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            The source of the factors; it is advanced by 2 n draws.
+        scale : float
+            The relative spread, in [0, 1).
+
+        Returns
+        -------
+        DHRobot
+            With the same name and gravity.
+
+        Raises
+        ------
+        TypeError
+            If ``rng`` is not a ``numpy.random.Generator`` or ``scale`` not a real number.
+        ValueError
+            If ``scale`` is not in [0, 1).
+        """
+        k, j = perturbation_factors(rng, scale, (self.n_dof, self.n_dof))
+        links = [dataclasses.replace(lk, mass=lk.mass * ki, inertia=lk.inertia_matrix() * ki,
+                                     motor_inertia=lk.motor_inertia * ji)
+                 for lk, ki, ji in zip(self.links, k, j, strict=True)]  # fmt: skip
+        return DHRobot(links, self.gravity_vector, self.name, self.viscous * j,
+                       self.coulomb * j)  # fmt: skip
 
     def tree_arrays(self) -> dict:
         """The arm as a joint tree (see :mod:`fosmc.robots._tree`).
@@ -142,7 +182,7 @@ class DHRobot(RecursiveModel):
             co, so = np.cos(lk.offset), np.sin(lk.offset)
             R0[i] = prev[:3, :3] @ np.array([[co, -so, 0.0], [so, co, 0.0], [0.0, 0.0, 1.0]])
             p0[i] = prev[:3, 3]
-            X = _dh_transform(lk.d, lk.a, lk.alpha, 0.0)
+            X = dh_transform(lk.d, lk.a, lk.alpha, 0.0)
             R = X[:3, :3]
             com[i] = R @ np.asarray(lk.com, float) + X[:3, 3]
             inertia[i] = R @ lk.inertia_matrix() @ R.T
@@ -169,7 +209,7 @@ class DHRobot(RecursiveModel):
         T = np.eye(4)
         out = []
         for lk, qi in zip(self.links, q):
-            T = T @ _dh_transform(lk.d, lk.a, lk.alpha, qi + lk.offset)
+            T = T @ dh_transform(lk.d, lk.a, lk.alpha, qi + lk.offset)
             out.append(T)
         return out
 
@@ -195,7 +235,7 @@ class DHRobot(RecursiveModel):
         bodies = [(base.mass, np.asarray(base.com, float), base.inertia_matrix(), np.eye(3))]
         T = np.eye(4)
         for lk, qi in zip(self.links[keep:], at):
-            T = T @ _dh_transform(lk.d, lk.a, lk.alpha, qi + lk.offset)
+            T = T @ dh_transform(lk.d, lk.a, lk.alpha, qi + lk.offset)
             R = T[:3, :3]
             bodies.append(
                 (lk.mass, R @ np.asarray(lk.com, float) + T[:3, 3], lk.inertia_matrix(), R)

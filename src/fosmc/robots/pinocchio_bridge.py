@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dh import DHRobot, _dh_transform
+from .dh import DHRobot, dh_transform
 
 
 def _fixed(lk) -> np.ndarray:
     """The joint-independent part Tz(d) Tx(a) Rx(alpha) of a standard-DH transform."""
-    return _dh_transform(lk.d, lk.a, lk.alpha, 0.0)
+    return dh_transform(lk.d, lk.a, lk.alpha, 0.0)
 
 
 def to_pinocchio(robot: DHRobot):

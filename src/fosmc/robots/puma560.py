@@ -25,13 +25,24 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .._inline import allocation_free
 from ._linalg import solve3_entries
 from ._puma560_akb_coriolis import coriolis_matrix as _coriolis_kernel
 from ._puma560_akb_coriolis import coriolis_torque_trig as _coriolis_torque_trig
-from .base import Manipulator
+from .base import Manipulator, perturbation_factors
+from .kernels import DynamicsKernel
 from .puma560_corke import puma560_corke
 
-__all__ = ["AKB_GRAVITY", "AKB_INERTIA", "AKB_MOTOR_INERTIA", "Puma560"]
+__all__ = [
+    "AKB_GRAVITY",
+    "AKB_INERTIA",
+    "AKB_MOTOR_INERTIA",
+    "Puma560",
+    "akb_forward_dynamics",
+    "akb_mass_bias",
+    "pack_params",
+    "unpack_params",
+]
 
 # Armstrong, Khatib & Burdick 1986, Table A2 ("inertial constants", kg m^2).
 AKB_INERTIA = np.array(
@@ -114,10 +125,9 @@ def forward_kernel(q, qd, f0, f1, f2, c, g, o):
     """q̈ = M⁻¹ (f - C q̇ - G) as a 3-tuple, every intermediate a scalar.
 
     The same terms as :func:`mass_bias_kernel`, but M and h never go through
-    memory. Inlined into an RK4 loop it was 1.6x faster than writing M and h to
-    arrays and solving (stand-alone loop, during development); in the simulator,
-    where :func:`fosmc.sim._loop.loop_for` inlines it, Case 2 with AFoFxNTSM went
-    from 0.29 to 0.22 s (benchmarks/bench_closed_loop.py gives today's figure).
+    memory, which inside the simulator's RK4 stage is faster than writing them
+    to arrays and solving (``benchmarks/bench_robots.py`` prints both; the
+    README's robot table keeps the figures).
     """
     s2, c2 = np.sin(q[1]), np.cos(q[1])
     s3, c3 = np.sin(q[2]), np.cos(q[2])
@@ -131,6 +141,75 @@ def forward_kernel(q, qd, f0, f1, f2, c, g, o):
     if not ok:
         raise ValueError("inertia matrix is not positive definite, or ill-conditioned")
     return x0, x1, x2
+
+
+# --- the compiled kernel and its parameter vector --------------------------------------------
+# params = [I1..I23, Im1..Im3, g1..g5, B1..B3, Tc1..Tc3]: the offsets of each block, which the
+# kernels below read (numba freezes these module constants into the compiled code).
+P_INERTIA, P_MOTOR, P_GRAVITY, P_VISCOUS, P_COULOMB, P_SIZE = 0, 23, 26, 31, 34, 37
+
+
+def pack_params(robot: Puma560) -> np.ndarray:
+    """The flat parameter vector of :func:`akb_mass_bias` (layout: ``P_*`` above)."""
+    return np.concatenate([robot.constants, robot.gravity_terms, robot.viscous, robot.coulomb])
+
+
+def unpack_params(params: object) -> Puma560:
+    """The :class:`Puma560` whose :func:`pack_params` is ``params`` (37 floats)."""
+    p = np.asarray(params, dtype=float)
+    if p.shape != (P_SIZE,):
+        raise ValueError(f"params must have shape ({P_SIZE},), got {p.shape}")
+    return Puma560(p[P_INERTIA:P_MOTOR], p[P_MOTOR:P_GRAVITY], p[P_GRAVITY:P_VISCOUS],
+                   p[P_VISCOUS:P_COULOMB], p[P_COULOMB:P_SIZE])  # fmt: skip
+
+
+@njit(cache=True, inline="always")
+def _friction(p, i, v):
+    """B_i v + T_c,i sign(v), joint ``i`` of the parameter vector."""
+    return p[P_VISCOUS + i] * v + p[P_COULOMB + i] * (1.0 if v > 0 else (-1.0 if v < 0 else 0.0))
+
+
+@allocation_free
+@njit(cache=True, fastmath=_FM)
+def akb_mass_bias(p, q, qd, M, h):
+    """AKB PUMA 560: M and h from the closed form and the generated Coriolis terms."""
+    mass_bias_kernel(q, qd, p, p, P_GRAVITY, M, h)
+    for i in range(3):  # friction B q̇ + T_c sign(q̇)
+        v = qd[i]
+        h[i] += p[P_VISCOUS + i] * v + p[P_COULOMB + i] * (
+            1.0 if v > 0 else (-1.0 if v < 0 else 0.0)
+        )
+
+
+@allocation_free
+@njit(cache=False, fastmath=_FM)  # takes a function: see fosmc.sim._loop
+def akb_forward_dynamics(mass_bias, p, q, qd, tau, M, h, L, qdd):
+    """AKB PUMA 560: q̈ = M⁻¹ (τ - h) with M and h kept in registers.
+
+    The signature of :func:`fosmc.robots.kernels.forward_dynamics`; ``mass_bias``
+    and the scratch ``M, h, L`` are not used.
+    """
+    f0 = tau[0] - _friction(p, 0, qd[0])
+    f1 = tau[1] - _friction(p, 1, qd[1])
+    f2 = tau[2] - _friction(p, 2, qd[2])
+    qdd[0], qdd[1], qdd[2] = forward_kernel(q, qd, f0, f1, f2, p, p, P_GRAVITY)
+
+
+@njit(cache=True, fastmath=_FM)
+def _definite_on_grid(c, n):
+    """Whether M is positive definite (Sylvester) at the n × n grid of (q2, q3) in [-π, π)."""
+    for i in range(n):
+        q2 = -np.pi + 2.0 * np.pi * i / n
+        s2, c2 = np.sin(q2), np.cos(q2)
+        for j in range(n):
+            q3 = -np.pi + 2.0 * np.pi * j / n
+            s3, c3 = np.sin(q3), np.cos(q3)
+            s23, c23 = s2 * c3 + c2 * s3, c2 * c3 - s2 * s3
+            a, p, r, d, e, f = mass_matrix_entries(s2, c2, s3, c3, s23, c23, c)
+            det = a * (d * f - e * e) - p * (p * f - r * e) + r * (p * e - r * d)
+            if not (a > 0.0 and a * d - p * p > 0.0 and det > 0.0):
+                return False
+    return True
 
 
 class Puma560(Manipulator):
@@ -175,12 +254,53 @@ class Puma560(Manipulator):
         """The PUMA 560 of Corke & Armstrong-Hélouvry (1994) as a DHRobot; see puma560_corke."""
         return puma560_corke(n_dof)
 
-    def kernel(self):
-        """Compiled closed-form dynamics (:func:`fosmc.robots.kernels.akb_mass_bias`)."""
-        from .kernels import DynamicsKernel, akb_forward_dynamics, akb_mass_bias
+    def kernel(self) -> DynamicsKernel:
+        """Compiled closed-form dynamics: :func:`akb_mass_bias` on :func:`pack_params`."""
+        return DynamicsKernel(akb_mass_bias, pack_params(self), 3, akb_forward_dynamics)
 
-        p = np.concatenate([self.constants, self.gravity_terms, self.viscous, self.coulomb])
-        return DynamicsKernel(akb_mass_bias, p, 3, akb_forward_dynamics)
+    @classmethod
+    def from_params(cls, params: object) -> Puma560:
+        """The robot of a kernel's parameter vector (see :func:`unpack_params`)."""
+        return unpack_params(params)
+
+    def perturbed(self, rng: np.random.Generator, scale: float) -> Puma560:
+        """A copy with its constants scaled by independent factors from U(1 - scale, 1 + scale).
+
+        Drawn from ``rng`` in this order, each block by one ``rng.uniform`` call:
+        23 factors for I1..I23, 3 for Im1..Im3, 5 for g1..g5 (31 draws in all,
+        also for ``scale = 0``). Joint i's friction (viscous and Coulomb) is
+        scaled by the factor of its rotor inertia Im_i. These are the draws and
+        the products of ``fosmc sweep`` (``robot.perturbation``) since its
+        first release, so that a Monte Carlo gives the same plants.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            The source of the factors; it is advanced by 31 draws.
+        scale : float
+            The relative spread, in [0, 1).
+
+        Returns
+        -------
+        Puma560
+
+        Raises
+        ------
+        TypeError
+            If ``rng`` is not a ``numpy.random.Generator`` or ``scale`` not a real number.
+        ValueError
+            If ``scale`` is not in [0, 1), or if the perturbed M(q) is not
+            positive definite at every point of a 96 × 96 grid of (q2, q3) (M
+            does not depend on q1). Independent factors can break it only for a
+            large spread: none in 300 draws at each scale up to 0.8, 1 in 150 at 0.9.
+        """
+        fi, fm, fg = perturbation_factors(rng, scale, (23, 3, 5))
+        robot = Puma560(self.inertia_constants * fi, self.motor_inertia * fm,
+                        self.gravity_terms * fg, self.viscous * fm, self.coulomb * fm)  # fmt: skip
+        if not _definite_on_grid(robot.constants, 96):
+            raise ValueError(f"the perturbed inertia matrix is not positive definite everywhere "
+                             f"(scale {scale!r}); draw again, or use a smaller scale")  # fmt: skip
+        return robot
 
     def _mass_bias(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         M, h = np.empty((3, 3)), np.empty(3)

@@ -3,10 +3,52 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
-from .base import Manipulator
+from .._inline import allocation_free
+from .base import Manipulator, perturbation_factors
+from .kernels import DynamicsKernel, add_friction
 
-__all__ = ["TwoLinkPlanar"]
+__all__ = ["TwoLinkPlanar", "pack_params", "two_link_mass_bias", "unpack_params"]
+
+# params = [θ1, θ2, θ3, k1, k2, g, B (2), T_c (2), m1, m2, l1, l2, lc1, lc2, I1, I2], with
+# k1 = m1 lc1 + m2 l1 and k2 = m2 lc2. The kernel reads the first 10; the last 8 are the
+# constructor's arguments, so that unpack_params rebuilds the robot.
+P_THETA, P_GRAVITY, P_VISCOUS, P_COULOMB, P_ARGS, P_SIZE = 0, 5, 6, 8, 10, 18
+
+
+@allocation_free
+@njit(cache=True)
+def two_link_mass_bias(p, q, qd, M, h):
+    """Closed-form planar 2R arm (Spong et al. 2006, §7.4.1)."""
+    c2, s2 = np.cos(q[1]), np.sin(q[1])
+    M[0, 0] = p[0] + 2 * p[1] * c2
+    M[0, 1] = M[1, 0] = p[2] + p[1] * c2
+    M[1, 1] = p[2]
+    hh = p[1] * s2
+    g12 = p[4] * p[P_GRAVITY] * np.cos(q[0] + q[1])
+    h[0] = -hh * (2 * qd[0] * qd[1] + qd[1] * qd[1]) + p[3] * p[P_GRAVITY] * np.cos(q[0]) + g12
+    h[1] = hh * qd[0] * qd[0] + g12
+    add_friction(p[P_VISCOUS:P_COULOMB], p[P_COULOMB:P_ARGS], qd, h)
+
+
+def pack_params(robot: TwoLinkPlanar) -> np.ndarray:
+    """The flat parameter vector of :func:`two_link_mass_bias` (layout: ``P_*`` above)."""
+    r = robot
+    k1 = r.m1 * r.lc1 + r.m2 * r.l1
+    p = np.array([r._t1, r._t2, r._t3, k1, r.m2 * r.lc2, r.g])
+    args = [r.m1, r.m2, r.l1, r.l2, r.lc1, r.lc2, r.I1, r.I2]
+    return np.concatenate([p, r.viscous, r.coulomb, np.asarray(args, dtype=float)])
+
+
+def unpack_params(params: object) -> TwoLinkPlanar:
+    """The :class:`TwoLinkPlanar` whose :func:`pack_params` is ``params`` (18 floats)."""
+    p = np.asarray(params, dtype=float)
+    if p.shape != (P_SIZE,):
+        raise ValueError(f"params must have shape ({P_SIZE},), got {p.shape}")
+    m1, m2, l1, l2, lc1, lc2, i1, i2 = (float(v) for v in p[P_ARGS:P_SIZE])
+    return TwoLinkPlanar(m1, m2, l1, l2, lc1, lc2, i1, i2, float(p[P_GRAVITY]),
+                         p[P_VISCOUS:P_COULOMB], p[P_COULOMB:P_ARGS])  # fmt: skip
 
 
 class TwoLinkPlanar(Manipulator):
@@ -69,15 +111,47 @@ class TwoLinkPlanar(Manipulator):
         self._t2 = m2 * l1 * self.lc2
         self._t3 = m2 * self.lc2**2 + self.I2
 
-    def kernel(self):
-        """Compiled closed form (:func:`fosmc.robots.kernels.two_link_mass_bias`)."""
-        from .kernels import DynamicsKernel, two_link_mass_bias
+    def kernel(self) -> DynamicsKernel:
+        """Compiled closed form: :func:`two_link_mass_bias` on :func:`pack_params`."""
+        return DynamicsKernel(two_link_mass_bias, pack_params(self), 2)
 
-        k1 = self.m1 * self.lc1 + self.m2 * self.l1
-        p = np.array([self._t1, self._t2, self._t3, k1, self.m2 * self.lc2, self.g])
-        return DynamicsKernel(
-            two_link_mass_bias, np.concatenate([p, self.viscous, self.coulomb]), 2
-        )
+    @classmethod
+    def from_params(cls, params: object) -> TwoLinkPlanar:
+        """The robot of a kernel's parameter vector (see :func:`unpack_params`)."""
+        return unpack_params(params)
+
+    def perturbed(self, rng: np.random.Generator, scale: float) -> TwoLinkPlanar:
+        """A copy with each link's mass and inertia, and each joint's friction, scaled.
+
+        Drawn from ``rng`` in this order, each block by one ``rng.uniform`` call
+        on [1 - scale, 1 + scale]: 2 link factors (link i's m_i and I_i scaled
+        together, its lengths and centre of mass kept), then 2 joint factors
+        (joint i's viscous and Coulomb friction). A body whose mass and inertia
+        are scaled by one positive factor stays a rigid body, so M stays
+        positive definite.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            The source of the factors; it is advanced by 4 draws.
+        scale : float
+            The relative spread, in [0, 1).
+
+        Returns
+        -------
+        TwoLinkPlanar
+
+        Raises
+        ------
+        TypeError
+            If ``rng`` is not a ``numpy.random.Generator`` or ``scale`` not a real number.
+        ValueError
+            If ``scale`` is not in [0, 1).
+        """
+        k, j = perturbation_factors(rng, scale, (2, 2))
+        return TwoLinkPlanar(self.m1 * k[0], self.m2 * k[1], self.l1, self.l2, self.lc1,
+                             self.lc2, self.I1 * k[0], self.I2 * k[1], self.g,
+                             self.viscous * j, self.coulomb * j)  # fmt: skip
 
     def _mass_matrix(self, q: np.ndarray) -> np.ndarray:
         c2 = np.cos(q[1])

@@ -32,8 +32,6 @@ with ``"psd"`` unless told otherwise.
 
 from __future__ import annotations
 
-import math
-import xml.etree.ElementTree as ET
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -41,9 +39,11 @@ import numpy as np
 
 from .._validation import check_choice, check_real_array
 from . import _tree
-from .base import RecursiveModel
+from ._urdf_load import URDFError, check_mass_matrix, check_xml, lowered_arrays
+from .base import RecursiveModel, perturbation_factors
+from .kernels import DynamicsKernel
 
-__all__ = ["URDFError", "URDFRobot", "example_urdf"]
+__all__ = ["URDFError", "URDFRobot", "example_urdf", "tree_params"]
 
 
 def example_urdf(name: str) -> Path:
@@ -66,15 +66,10 @@ def example_urdf(name: str) -> Path:
     )
 
 
-class URDFError(ValueError):
-    """A URDF file that cannot be used; the message names the file and the problem."""
-
-
 _SHIPPED_PUMA = Path(__file__).with_name("data") / "puma560.urdf"
 INERTIA_CHECKS = ("physical", "psd")
 _MOVING = ("revolute", "continuous")
-_TRIANGLE_TOL = 1e-6  # of the trace: rounding in the file, not a physical violation
-_PSD_TOL = 1e-9  # of the largest principal moment
+_ARRAY_SHAPES = _tree.TREE_FIELDS
 
 
 def _gravity(value: object) -> np.ndarray:
@@ -83,169 +78,6 @@ def _gravity(value: object) -> np.ndarray:
     if g.shape != (3,) or not np.all(np.isfinite(g)):
         raise ValueError(f"gravity must be 3 finite values (m/s², base frame), got {value!r}")
     return g
-
-
-def _numbers(path: Path, where: str, elem: ET.Element | None, attr: str, count: int,
-             default: str | None = None) -> np.ndarray:  # fmt: skip
-    """The ``count`` finite floats of attribute ``attr`` of ``elem``, or a URDFError."""
-    text = None if elem is None else elem.get(attr)
-    if text is None:
-        if default is None:
-            tag = "the element" if elem is None else f"<{elem.tag}>"
-            raise URDFError(f"{path}: {where}: {tag} has no {attr}= value")
-        text = default
-    try:
-        vals = [float(v) for v in text.split()]
-    except ValueError:
-        raise URDFError(f"{path}: {where}: {attr}={text!r} is not {count} number(s)") from None
-    if len(vals) != count:
-        raise URDFError(f"{path}: {where}: {attr}={text!r} must hold {count} number(s), "
-                        f"got {len(vals)}")  # fmt: skip
-    if not all(math.isfinite(v) for v in vals):
-        raise URDFError(f"{path}: {where}: {attr}={text!r} must be finite")
-    return np.array(vals)
-
-
-def _origin(path: Path, where: str, parent: ET.Element) -> None:
-    origin = parent.find("origin")
-    if origin is not None:
-        _numbers(path, f"{where} <origin>", origin, "xyz", 3, "0 0 0")
-        _numbers(path, f"{where} <origin>", origin, "rpy", 3, "0 0 0")
-
-
-def _check_inertial(path: Path, name: str, inertial: ET.Element, mode: str) -> None:
-    """Mass and inertia of link ``name``: present, finite and physically valid for ``mode``."""
-    where = f"link {name!r}"
-    _origin(path, where, inertial)
-    mass_el = inertial.find("mass")
-    if mass_el is None:
-        raise URDFError(f"{path}: {where}: <inertial> has no <mass>")
-    (m,) = _numbers(path, where, mass_el, "value", 1)
-    inertia_el = inertial.find("inertia")
-    if inertia_el is None:
-        raise URDFError(f"{path}: {where}: <inertial> has no <inertia>")
-    v = {k: _numbers(path, where, inertia_el, k, 1)[0]
-         for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")}  # fmt: skip
-    inertia = np.array([[v["ixx"], v["ixy"], v["ixz"]],
-                        [v["ixy"], v["iyy"], v["iyz"]],
-                        [v["ixz"], v["iyz"], v["izz"]]])  # fmt: skip
-    if m < 0:
-        raise URDFError(f"{path}: {where}: mass must be >= 0, got {m:g} kg")
-    moments = np.linalg.eigvalsh(inertia)
-    scale = float(np.max(np.abs(moments)))
-    shown = ", ".join(f"{x:.6g}" for x in moments)
-    if moments[0] < -_PSD_TOL * scale:
-        raise URDFError(f"{path}: {where}: the inertia tensor is not positive semidefinite: "
-                        f"principal moments {shown} kg m²")  # fmt: skip
-    if mode == "psd":
-        return
-    hint = ' (check_inertia="psd" accepts parameter sets that are not physically consistent)'
-    if m == 0:
-        if scale > 0:
-            raise URDFError(f"{path}: {where}: mass 0 with a nonzero inertia (principal "
-                            f"moments {shown} kg m²) is not physically possible; a massless "
-                            f"link must have zero inertia{hint}")  # fmt: skip
-        return  # a massless frame
-    trace = float(np.sum(moments))
-    if moments[0] <= 1e-12 * trace:
-        raise URDFError(f"{path}: {where}: the inertia tensor of a body of mass {m:g} kg must "
-                        f"be positive definite: principal moments {shown} kg m²{hint}")  # fmt: skip
-    if moments[2] > moments[0] + moments[1] + _TRIANGLE_TOL * trace:
-        raise URDFError(f"{path}: {where}: the principal moments {shown} kg m² break the "
-                        f"triangle inequality (the largest, {moments[2]:.6g}, exceeds the sum "
-                        f"of the others, {moments[0] + moments[1]:.6g}){hint}")  # fmt: skip
-
-
-def _check_joint(path: Path, j: ET.Element) -> None:
-    """Origin, axis, limits and dynamics of joint ``j``: well-formed and finite."""
-    where = f"joint {j.get('name')!r}"
-    _origin(path, where, j)
-    axis_el = j.find("axis")
-    if axis_el is not None:
-        axis = _numbers(path, f"{where} <axis>", axis_el, "xyz", 3, "1 0 0")
-        if j.get("type") != "fixed" and not np.linalg.norm(axis) > 1e-9:
-            raise URDFError(f"{path}: {where}: the axis {axis_el.get('xyz')!r} is zero")
-    limit = j.find("limit")
-    if limit is not None:
-        vals = {k: _numbers(path, f"{where} <limit>", limit, k, 1, "0")[0]
-                for k in ("lower", "upper", "effort", "velocity")}  # fmt: skip
-        if vals["lower"] > vals["upper"]:
-            raise URDFError(f"{path}: {where}: limit lower = {vals['lower']:g} exceeds "
-                            f"upper = {vals['upper']:g}")  # fmt: skip
-    dyn = j.find("dynamics")
-    if dyn is not None:
-        for k in ("damping", "friction"):
-            _numbers(path, f"{where} <dynamics>", dyn, k, 1, "0")
-
-
-def _check_xml(path: Path, mode: str) -> dict[str, str]:
-    """Validate what Pinocchio would accept silently; return joint name -> type."""
-    if not path.is_file():
-        raise URDFError(f"{path}: no such file")
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise URDFError(f"{path}: malformed XML: {exc}") from None
-    if root.tag != "robot":
-        raise URDFError(f"{path}: the root element is <{root.tag}>, not <robot>")
-    joints = {j.get("name"): j.get("type") for j in root.findall("joint")}
-    inertial = {ln.get("name"): ln.find("inertial") is not None for ln in root.findall("link")}
-    for j in root.findall("joint"):
-        if j.get("type") == "fixed":
-            continue
-        child = j.find("child")
-        name = child.get("link") if child is not None else None
-        if name is not None and not inertial.get(name, False):
-            raise URDFError(
-                f"{path}: link {name!r} (moved by joint {j.get('name')!r}) has no <inertial>"
-            )
-    for link in root.findall("link"):
-        el = link.find("inertial")
-        if el is not None:
-            _check_inertial(path, str(link.get("name")), el, mode)
-    for j in root.findall("joint"):
-        _check_joint(path, j)
-    return joints
-
-
-def _lowered_axis(short: str, jm) -> np.ndarray | None:
-    """The unit axis of a revolute Pinocchio joint model, or None if it is not revolute."""
-    if short in ("JointModelRX", "JointModelRY", "JointModelRZ",
-                 "JointModelRUBX", "JointModelRUBY", "JointModelRUBZ"):  # fmt: skip
-        return np.eye(3)["XYZ".index(short[-1])]
-    if short in ("JointModelRevoluteUnaligned", "JointModelRevoluteUnboundedUnaligned"):
-        a = np.asarray(jm.extract().axis, dtype=float)
-        return a / np.linalg.norm(a)
-    return None
-
-
-def _check_mass_matrix(path: Path, pin, model, names: list[str]) -> None:
-    """Refuse a model whose mass matrix is singular at the neutral pose or at 4 random poses."""
-    data = model.createData()
-    rng = np.random.default_rng(0)
-    for k in range(5):
-        q = pin.neutral(model)
-        if k:
-            for jid in range(1, model.njoints):
-                jm, th = model.joints[jid], rng.uniform(-np.pi, np.pi)
-                q[jm.idx_q : jm.idx_q + jm.nq] = (np.cos(th), np.sin(th)) if jm.nq == 2 else th
-        M = pin.crba(model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        eig = np.linalg.eigvalsh(M)
-        if not eig[0] > 1e-12 * max(eig[-1], 0.0):
-            diag = np.diag(M)
-            worst = names[int(np.argmin(diag))]
-            what = (f"joint {worst!r} moves no mass or inertia about its axis"
-                    if diag.min() <= 1e-12 * max(diag.max(), 0.0)
-                    else f"smallest eigenvalue {eig[0]:.3g}, largest {eig[-1]:.3g}")  # fmt: skip
-            raise URDFError(f"{path}: the mass matrix is singular ({what}); every moving joint "
-                            "must move some mass or inertia")  # fmt: skip
-
-
-_ARRAY_SHAPES: dict[str, tuple[int, ...]] = {
-    "parent": (), "R0": (3, 3), "p0": (3,), "axis": (3,), "mass": (), "com": (3,),
-    "inertia": (3, 3), "armature": (),
-}  # fmt: skip
 
 
 class URDFRobot(RecursiveModel):
@@ -386,7 +218,7 @@ class URDFRobot(RecursiveModel):
         if isinstance(joints, str):
             raise TypeError(f"joints must be a sequence of joint names, not the string "
                             f"{joints!r} (write [{joints!r}])")  # fmt: skip
-        types = _check_xml(path, mode)
+        types = check_xml(path, mode)
         movable = [n for n, t in types.items() if t not in ("fixed", None)]
         if joints is None:
             joints = [n for n in movable if types[n] in _MOVING]
@@ -440,24 +272,7 @@ class URDFRobot(RecursiveModel):
         model = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else full
         model.gravity.linear = g
         n = model.nv
-        arrays = {k: [] for k in ("parent", "R0", "p0", "axis", "mass", "com", "inertia")}
-        for jid in range(1, model.njoints):
-            jm = model.joints[jid]
-            short = jm.shortname()
-            axis = _lowered_axis(short, jm)
-            if axis is None:
-                raise URDFError(f"{path}: joint {model.names[jid]!r} is a {short}, "
-                                "not a revolute joint")  # fmt: skip
-            pl = model.jointPlacements[jid]
-            inert = model.inertias[jid]
-            arrays["parent"].append(model.parents[jid] - 1)
-            arrays["R0"].append(np.array(pl.rotation))
-            arrays["p0"].append(np.array(pl.translation))
-            arrays["axis"].append(axis)
-            arrays["mass"].append(float(inert.mass))
-            arrays["com"].append(np.array(inert.lever))
-            arrays["inertia"].append(np.array(inert.inertia))
-        arr = {k: np.array(v) for k, v in arrays.items()}
+        arr = lowered_arrays(path, model)
         if armature is None:
             arr["armature"] = np.zeros(n)
         else:
@@ -468,7 +283,7 @@ class URDFRobot(RecursiveModel):
                 raise URDFError(f"{path}: armature must be finite and >= 0, got {armature!r}")
         model.armature = arr["armature"].copy()  # keep the reference model consistent
         names = [model.names[j] for j in range(1, model.njoints)]
-        _check_mass_matrix(path, pin, model, names)
+        check_mass_matrix(path, pin, model, names)
         robot = cls(arr, g, names, name=str(path))
         robot._pin_model = model
         return robot
@@ -516,8 +331,71 @@ class URDFRobot(RecursiveModel):
             pe -= self.masses[i] * float(self.gravity_vector @ (pw[i] + Rw[i] @ self.coms[i]))
         return pe
 
-    def kernel(self):
-        """Compiled dynamics (:func:`fosmc.robots.kernels.tree_mass_bias`)."""
-        from .kernels import DynamicsKernel, tree_mass_bias, tree_params
+    def kernel(self) -> DynamicsKernel:
+        """Compiled dynamics: :func:`fosmc.robots._tree.tree_mass_bias` on :func:`tree_params`."""
+        return DynamicsKernel(_tree.tree_mass_bias, tree_params(self), self.n_dof)
 
-        return DynamicsKernel(tree_mass_bias, tree_params(self), self.n_dof)
+    @classmethod
+    def from_params(cls, params: object, joint_names: Sequence[str] | None = None,
+                    name: str = "URDFRobot") -> URDFRobot:  # fmt: skip
+        """The tree robot of a kernel's parameter vector (that of a URDFRobot or a DHRobot).
+
+        Parameters
+        ----------
+        params : array_like
+            A vector from :func:`tree_params` (see :func:`fosmc.robots._tree.unpack_tree`).
+        joint_names : sequence of str, optional
+            Default ``joint1`` .. ``jointn``; the vector does not hold names.
+        name : str
+            A label.
+        """
+        arrays, gravity, viscous, coulomb = _tree.unpack_tree(params)
+        n = arrays["mass"].size
+        names = [f"joint{i + 1}" for i in range(n)] if joint_names is None else joint_names
+        return cls(arrays, gravity, list(names), name, viscous, coulomb)
+
+    def perturbed(self, rng: np.random.Generator, scale: float) -> URDFRobot:
+        """A copy with each body's mass and inertia, and each joint's rotor and friction, scaled.
+
+        Drawn from ``rng`` in this order, each block by one ``rng.uniform`` call
+        on [1 - scale, 1 + scale]: n body factors (the mass and the inertia
+        tensor of the body moved by joint i scaled together, its centre of mass
+        kept), then n joint factors (joint i's armature and its viscous and
+        Coulomb friction). A body whose mass and inertia are scaled by one
+        positive factor stays a rigid body, so M stays positive definite. The
+        copy has no Pinocchio model of its own (``_pin_model``).
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+            The source of the factors; it is advanced by 2 n draws.
+        scale : float
+            The relative spread, in [0, 1).
+
+        Returns
+        -------
+        URDFRobot
+            With the same joint names, name and gravity.
+
+        Raises
+        ------
+        TypeError
+            If ``rng`` is not a ``numpy.random.Generator`` or ``scale`` not a real number.
+        ValueError
+            If ``scale`` is not in [0, 1).
+        """
+        k, j = perturbation_factors(rng, scale, (self.n_dof, self.n_dof))
+        arrays = {"parent": self.parent, "R0": self.R0, "p0": self.p0, "axis": self.axis,
+                  "mass": self.masses * k, "com": self.coms,
+                  "inertia": self.inertias * k[:, None, None],
+                  "armature": self.armature * j}  # fmt: skip
+        return URDFRobot(arrays, self.gravity_vector, self.joint_names, self.name,
+                         self.viscous * j, self.coulomb * j)  # fmt: skip
+
+
+def tree_params(robot: URDFRobot) -> np.ndarray:
+    """Flatten a URDFRobot for :func:`fosmc.robots._tree.tree_mass_bias`."""
+    arrays = {"parent": robot.parent, "R0": robot.R0, "p0": robot.p0, "axis": robot.axis,
+              "mass": robot.masses, "com": robot.coms, "inertia": robot.inertias,
+              "armature": robot.armature}  # fmt: skip
+    return _tree.flatten_tree(arrays, robot.gravity_vector, robot.viscous, robot.coulomb)
