@@ -37,7 +37,7 @@ def test_method_and_first_sample_reach_the_fractional_operators():
     assert apply_controller(a, gl).replace(fractional_method="soe") == a
     assert apply_controller(a, mean).first_sample == "mean"
     k = apply_controller(a, gl).lower(3, 1e-3, 1.0)
-    assert all(int(c[0]) == 1 for c in k.ops[::2])  # every operator is GL (method id 1)
+    assert all(int(c[0]) == 1 for c in k.ops.const)  # every operator is GL (method id 1)
     # controllers without fractional operators are returned as they are
     for c in (control.ATDENTSM.paper(), control.FxNTSM.paper(), control.SMC.paper()):
         assert apply_controller(c, gl) is c and apply_controller(c, mean) is c

@@ -81,14 +81,15 @@ def test_controller_field():
         control.AFoFxNTSM(first_sample="mean", fractional_kind="caputo")
     with pytest.raises(ValueError, match="and fractional_method='soe'"):
         control.FoFxNTSM(first_sample="mean", fractional_method="gl")
-    # lower(): only the D^α ε operator (ops[2]) changes, and only its start gain
+    # lower(): only the D^α ε operator (ops.const[1]) changes, and only its start gain
     a = control.AFoFxNTSM.paper().lower(3, 1e-3, 1.0)
     b = control.AFoFxNTSM(first_sample="mean").lower(3, 1e-3, 1.0)
     assert a.law is b.law
     np.testing.assert_array_equal(a.gains, b.gains)
-    for i, (x, y) in enumerate(zip(a.ops, b.ops, strict=True)):
-        changed = np.nonzero(x != y)[0].tolist()
-        assert changed == ([8] if i == 2 else []), i
+    for part in ("const", "state"):
+        for i, (x, y) in enumerate(zip(getattr(a.ops, part), getattr(b.ops, part), strict=True)):
+            changed = np.nonzero(x != y)[0].tolist()
+            assert changed == ([8] if (part, i) == ("const", 1) else []), (part, i)
 
 
 @functools.cache

@@ -173,10 +173,12 @@ class _NaNLowering(control.FoFxNTSM):
     def lower(self, n_dof, control_dt, horizon):
         k = super().lower(n_dof, control_dt, horizon)
         if self.which == "ops":
-            ops = list(k.ops)
-            ops[1] = np.asarray(ops[1], float).copy()
-            ops[1][0] = np.nan
-            return k._replace(ops=tuple(ops))
+            state = list(k.ops.state)
+            state[1] = np.asarray(state[1], float).copy()
+            state[1][0] = np.nan
+            return k._replace(ops=k.ops._replace(state=tuple(state)))
+        if self.which == "gains":
+            return k._replace(gains=k.gains._replace(delta1=np.nan))
         a = getattr(k, self.which).copy()
         a[0] = np.nan
         return k._replace(**{self.which: a})
@@ -186,7 +188,7 @@ class _NaNLowering(control.FoFxNTSM):
     ("which", "match"),
     [("gains", r"gains \(controller.lower\(\).gains\) must be finite"),
      ("adapt", r"initial state \(controller.lower\(\).adapt\) must be finite"),
-     ("ops", r"operator state \(controller.lower\(\).ops\[1\]\) must be finite")],
+     ("ops", r"operator state \(controller.lower\(\).ops.state\[1\]\) must be finite")],
 )  # fmt: skip
 def test_controller_arrays_must_be_finite(which, match):
     with pytest.raises(ValueError, match=match):

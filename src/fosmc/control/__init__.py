@@ -5,7 +5,7 @@
 
 from .afontsm import AFoNTSM
 from .atdentsm import ATDENTSM
-from .base import Controller, ControllerKernel, available, get, register
+from .base import Controller, ControllerKernel, LawOps, available, get, register
 from .computed_torque import ComputedTorquePD
 from .fofxntsm import AFoFxNTSM, FoFxNTSM, FxNTSM
 from .ntsm import NTSM
@@ -22,6 +22,7 @@ __all__ = [
     "ControllerKernel",
     "FoFxNTSM",
     "FxNTSM",
+    "LawOps",
     "available",
     "get",
     "register",

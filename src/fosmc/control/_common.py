@@ -2,6 +2,8 @@
 
 from numba import njit
 
+from .base import LawOps
+
 
 @njit(cache=True, inline="always")
 def sgn(x):
@@ -35,8 +37,6 @@ def model_torque(M, h, u, tau):
         tau[i] = acc
 
 
-def no_ops() -> tuple:
-    """Six placeholder arrays, for laws without fractional operators or memory."""
-    import numpy as np
-
-    return tuple(np.zeros(1) for _ in range(6))
+def no_ops() -> LawOps:
+    """No constants and no state, for laws without fractional operators or memory."""
+    return LawOps((), ())

@@ -18,10 +18,17 @@ The guard of K(ε) = β1 |ε|^(β1-1) (singular at ε = 0 for β1 < 1):
 K = β1 max(|ε|, guard)^(β1-1), and K = 0 where ε = 0 exactly, as in the paper.
 The same guard is applied to |ε|^(β2-1), which is regular (β2 > 1).
 
-Gain vector layout (``GAINS`` below names the slots).
+Entry points, one per mode (the mode is a compile-time constant of each, not a
+gain tested at every tick): :func:`fosmc_law` and :func:`fosmc_law_soe`
+(FoFxNTSM, known bounds ι), :func:`afosmc_law` and :func:`afosmc_law_soe`
+(AFoFxNTSM, adaptive bounds) and :func:`fxntsm_law` (FxNTSM, integer order).
+``ops`` is a :class:`fosmc.control.LawOps` with the coefficients (``const``)
+and the states (``state``) of D^(α-1) ε, D^α ε and D^α1 sign(s), in order.
 """
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -30,14 +37,33 @@ from .._inline import allocation_free
 from ..fractional._kernels import FASTMATH, soe_step_inline, stream_step
 from ._common import model_torque
 
-GAINS = (
-    "delta1", "delta2", "delta3", "delta4", "delta5", "delta6",
-    "beta1", "beta2", "zeta1", "zeta2",
-    "iota1", "iota2", "iota3",
-    "gamma1", "gamma2", "gamma3", "omega",
-    "guard", "adaptive", "control_dt", "integer",
-)  # fmt: skip
-IDX = {name: i for i, name in enumerate(GAINS)}
+
+class FosmcGains(NamedTuple):
+    """Gains of FoFxNTSM, AFoFxNTSM and FxNTSM, eqs. (9), (19)–(21), (32)–(34), by name.
+
+    ``iota1..3`` are read by the laws with known bounds, ``gamma1..3``, ``omega``
+    and ``control_dt`` (the Euler step of eq. 34) by the adaptive ones.
+    """
+
+    delta1: float
+    delta2: float
+    delta3: float
+    delta4: float
+    delta5: float
+    delta6: float
+    beta1: float
+    beta2: float
+    zeta1: float
+    zeta2: float
+    iota1: float
+    iota2: float
+    iota3: float
+    gamma1: float
+    gamma2: float
+    gamma3: float
+    omega: float
+    guard: float
+    control_dt: float
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
@@ -49,25 +75,26 @@ def _step(coef, state, x, out, soe):
         stream_step(coef, state, x, out)
 
 
-@allocation_free
-@njit(cache=True, fastmath=FASTMATH)
-def fosmc_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
-    """One tick of the law. Updates the fractional states in ``ops`` and ``adapt`` in place.
-
-    Any fractional method; :func:`fosmc_law_soe` is the same law for SOE operators.
-
+_PARAMS = """
     Parameters
     ----------
-    g : gains, see ``GAINS``.
-    ops : tuple of 6 arrays: coefficients and states of D^(α-1) ε, D^α ε, D^α1 sign(s).
+    g : FosmcGains.
+    ops : LawOps
+        Coefficients (``const``) and states (``state``) of D^(α-1) ε, D^α ε, D^α1 sign(s).
     q, qd : measured joint state (n,).
     qr, qdr, qddr : reference q_d, q̇_d, q̈_d (n,).
     M, h : nominal M̂(q) (n, n) and ĥ = Ĉ q̇ + Ĝ (n,).
-    adapt : l̂1..l̂3 (3,), the adaptive estimates (unused if g["adaptive"] == 0).
+    adapt : l̂1..l̂3 (3,), the estimates of eq. (34), updated by the adaptive laws only.
     tau, s : outputs (n,): the torque and the sliding variable.
     scratch : (5, n) work array.
     """
-    _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, False)
+
+
+@allocation_free
+@njit(cache=True, fastmath=FASTMATH)
+def fosmc_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
+    """FoFxNTSM, eqs. (19)–(21), any fractional method: one tick (see ``_PARAMS``)."""
+    _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, False, False, False)
 
 
 @allocation_free
@@ -78,16 +105,38 @@ def fosmc_law_soe(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
     The operators are advanced with no dispatch on their method, inlined; see
     :func:`fosmc.fractional._kernels.soe_step_inline` for the measured gain.
     """
-    _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, True)
+    _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, True, False, False)
+
+
+@allocation_free
+@njit(cache=True, fastmath=FASTMATH)
+def fxntsm_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
+    """FxNTSM: the law at α = 1 (D^0 ε = ε, D^1 ε = ε̇) without D^α1 sign(s); no ``ops``."""
+    _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, False, False, True)
+
+
+@allocation_free
+@njit(cache=True, fastmath=FASTMATH)
+def afosmc_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
+    """AFoFxNTSM, eqs. (32)–(34), any fractional method: one tick (see ``_PARAMS``)."""
+    _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, False, True, False)
+
+
+@allocation_free
+@njit(cache=True, fastmath=FASTMATH)
+def afosmc_law_soe(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
+    """:func:`afosmc_law` when the three operators are SOE of non-zero order."""
+    _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, True, True, False)
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, soe):
-    """The body of both; ``soe`` is a constant, so LLVM drops the other branch."""
+def _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, soe, adaptive, integer):
+    """The body of all five; ``soe``, ``adaptive`` and ``integer`` are constants of the
+    caller, so LLVM drops the branches of the other modes."""
     n = q.shape[0]
-    d1, d2, d3, d4, d5, d6 = g[0], g[1], g[2], g[3], g[4], g[5]
-    b1, b2, z1, z2 = g[6], g[7], g[8], g[9]
-    guard = g[17]
+    d1, d2, d3, d4, d5, d6 = g.delta1, g.delta2, g.delta3, g.delta4, g.delta5, g.delta6
+    b1, b2, z1, z2 = g.beta1, g.beta2, g.zeta1, g.zeta2
+    guard = g.guard
     e = scratch[0]
     ed = scratch[1]
     fi = scratch[2]  # D^(α-1) ε
@@ -96,13 +145,13 @@ def _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, soe):
     for i in range(n):
         e[i] = q[i] - qr[i]
         ed[i] = qd[i] - qdr[i]
-    if g[20] != 0.0:  # integer order, α = 1: D^0 ε = ε and D^1 ε = ε̇
+    if integer:  # α = 1: D^0 ε = ε and D^1 ε = ε̇
         for i in range(n):
             fi[i] = e[i]
             fd[i] = ed[i]
     else:
-        _step(ops[0], ops[1], e, fi, soe)
-        _step(ops[2], ops[3], e, fd, soe)
+        _step(ops.const[0], ops.state[0], e, fi, soe)
+        _step(ops.const[1], ops.state[1], e, fd, soe)
     # Powers of |ε| and |s| through one log each: |x|^p = exp(p log|x|).
     nq = 0.0
     nqd2 = 0.0
@@ -110,10 +159,10 @@ def _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, soe):
         nq += q[i] * q[i]
         nqd2 += qd[i] * qd[i]
     nq = nq**0.5
-    if g[18] != 0.0:
+    if adaptive:  # (32)-(33): the estimates l̂ in place of ι
         l1, l2, l3 = adapt[0], adapt[1], adapt[2]
     else:
-        l1, l2, l3 = g[10], g[11], g[12]
+        l1, l2, l3 = g.iota1, g.iota2, g.iota3
     bound = l1 + l2 * nq + l3 * nqd2
     ns = 0.0
     for i in range(n):
@@ -134,8 +183,8 @@ def _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, soe):
     sgn = scratch[0]  # ε is not needed past this point
     for i in range(n):
         sgn[i] = 1.0 if s[i] > 0 else (-1.0 if s[i] < 0 else 0.0)
-    if d6 != 0.0:
-        _step(ops[4], ops[5], sgn, scratch[2], soe)  # D^α1 sign(s), into scratch[2]
+    if not integer and d6 != 0.0:
+        _step(ops.const[2], ops.state[2], sgn, scratch[2], soe)  # D^α1 sign(s), into scratch[2]
     else:
         scratch[2][:] = 0.0
     for i in range(n):
@@ -148,8 +197,8 @@ def _law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch, soe):
         fs[i] += (bound + reach) * sgn[i] + d6 * scratch[2][i]
         scratch[1][i] = qddr[i] - fs[i]
     model_torque(M, h, scratch[1], tau)  # τ = ĥ + M̂ (q̈_d - {…})
-    if g[18] != 0.0 and ns > g[16]:  # (34), dead zone ‖s‖ <= ω
-        dt = g[19]
-        adapt[0] += dt * g[13] * ns
-        adapt[1] += dt * g[14] * ns * nq
-        adapt[2] += dt * g[15] * ns * nqd2
+    if adaptive and ns > g.omega:  # (34), dead zone ‖s‖ <= ω
+        dt = g.control_dt
+        adapt[0] += dt * g.gamma1 * ns
+        adapt[1] += dt * g.gamma2 * ns * nq
+        adapt[2] += dt * g.gamma3 * ns * nqd2

@@ -19,7 +19,7 @@ not be checked here; this is our reading, which keeps its named features:
 from __future__ import annotations
 
 import dataclasses
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -28,15 +28,30 @@ from .._inline import allocation_free
 from ..fractional import StreamingOperator
 from ..fractional._kernels import stream_step
 from ._common import model_torque, sig, switch
-from .base import Controller, ControllerKernel, register
+from .base import Controller, ControllerKernel, LawOps, register
+
+
+class AFoNTSMGains(NamedTuple):
+    """Gains of :func:`afontsm_law`; ``control_dt`` is the adaptation's Euler step."""
+
+    k1: float
+    k2: float
+    k3: float
+    gamma: float
+    eta: float
+    omega: float
+    phi: float
+    control_dt: float
 
 
 @allocation_free
 @njit(cache=True)
 def afontsm_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
-    """One tick; ``ops`` = (D^(α-1), D^α) coefficients and states for ε, then for sig^γ(ε)."""
+    """One tick; ``ops`` holds D^(α-1) and D^α of ε, then of sig^γ(ε) (const: coefficients)."""
     n = q.shape[0]
-    k1, k2, k3, gam, eta, omega, phi, L = g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7]
+    k1, k2, k3, gam, eta, omega = g.k1, g.k2, g.k3, g.gamma, g.eta, g.omega
+    phi, L = g.phi, g.control_dt
+    c, st = ops.const, ops.state
     e = scratch[0]
     ge = scratch[1]
     ie = scratch[2]
@@ -44,17 +59,17 @@ def afontsm_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
     for i in range(n):
         e[i] = q[i] - qr[i]
         ge[i] = sig(e[i], gam)
-    stream_step(ops[0], ops[1], e, ie)
-    stream_step(ops[2], ops[3], e, de)
+    stream_step(c[0], st[0], e, ie)
+    stream_step(c[1], st[1], e, de)
     for i in range(n):
         s[i] = qd[i] - qdr[i] + k1 * ie[i]
     ns = 0.0
-    stream_step(ops[4], ops[5], ge, ie)
+    stream_step(c[2], st[2], ge, ie)
     for i in range(n):
         s[i] += k2 * ie[i]
         ns += s[i] * s[i]
     ns = ns**0.5
-    stream_step(ops[6], ops[7], ge, ie)
+    stream_step(c[3], st[3], ge, ie)
     u = scratch[4]
     for i in range(n):
         u[i] = qddr[i] - k1 * de[i] - k2 * ie[i] - k3 * s[i] - adapt[0] * switch(s[i], phi)
@@ -115,13 +130,13 @@ class AFoNTSM(Controller):
         """Default gains (ref. [31]'s PUMA gains are not available here)."""
         return cls()
 
-    def lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
-        """The compiled law, gains, four fractional operators, K̂(0) = 0."""
-        ops = []
+    def _lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
+        """The compiled law, :class:`AFoNTSMGains`, four fractional operators, K̂(0) = 0."""
+        const, state = [], []
         for order in (self.alpha - 1.0, self.alpha, self.alpha - 1.0, self.alpha):
             op = StreamingOperator(order, control_dt, "soe", horizon=max(horizon, control_dt),
                                    tol=self.tol, channels=n_dof)  # fmt: skip
-            ops += [op.coefficients, op.state.copy()]
-        g = np.array([self.k1, self.k2, self.k3, self.gamma, self.eta, self.omega, self.phi,
-                      control_dt])  # fmt: skip
-        return ControllerKernel(afontsm_law, g, tuple(ops), np.zeros(1))
+            const.append(op.coefficients)
+            state.append(op.state.copy())
+        g = self.gain_tuple(AFoNTSMGains, control_dt=control_dt)
+        return ControllerKernel(afontsm_law, g, LawOps(tuple(const), tuple(state)), np.zeros(1))

@@ -29,27 +29,38 @@ At the first tick there is no delayed sample: Ĥ = 0 and q̈(t - L) = 0.
 from __future__ import annotations
 
 import dataclasses
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 from numba import njit
 
 from .._inline import allocation_free
 from ._common import sig, switch
-from .base import Controller, ControllerKernel, register
+from .base import Controller, ControllerKernel, LawOps, register
+
+
+class ATDENTSMGains(NamedTuple):
+    """Gains of :func:`atdentsm_law`; ``control_dt`` is the delay L."""
+
+    beta: float
+    rho: float
+    gamma: float
+    epsilon: float
+    phi: float
+    control_dt: float
 
 
 @allocation_free
 @njit(cache=True)
 def atdentsm_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
-    """One tick; ``ops[0]`` holds [τ(t-L) (n), q̇(t-L) (n), started], ``ops[1]`` M̄ (n).
+    """One tick; ``ops.state[0]`` holds [τ(t-L) (n), q̇(t-L) (n), started], ``ops.const[0]`` M̄.
 
     ``M`` and ``h`` (the nominal model) are not read: the law is model-free but for M̄.
     """
     n = q.shape[0]
-    beta, rho, gam, eps, phi, L = g[0], g[1], g[2], g[3], g[4], g[5]
-    mem = ops[0]
-    mbar = ops[1]
+    beta, rho, gam, eps, phi, L = g.beta, g.rho, g.gamma, g.epsilon, g.phi, g.control_dt
+    mem = ops.state[0]
+    mbar = ops.const[0]
     started = mem[2 * n] != 0.0
     for i in range(n):
         e = q[i] - qr[i]
@@ -132,15 +143,15 @@ class ATDENTSM(Controller):
         """The fairly tuned gains (see the class's Notes and :data:`TUNED`)."""
         return cls(**TUNED)
 
-    def lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
-        """The compiled law, its gains, TDE memory and M̄, and K̂(0)."""
+    def _lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
+        """The compiled law, :class:`ATDENTSMGains`, M̄ and the TDE memory, and K̂(0)."""
         m = np.asarray(self.mbar, dtype=float).ravel()
         if m.size == 1:
             m = np.full(n_dof, m[0])
         if m.size != n_dof:
             raise ValueError(f"mbar has {m.size} values, the robot has {n_dof} joints")
-        g = np.array([self.beta, self.rho, self.gamma, self.epsilon, self.phi, control_dt])
-        ops = (np.zeros(2 * n_dof + 1), m.copy(), *(np.zeros(1) for _ in range(4)))
+        g = self.gain_tuple(ATDENTSMGains, control_dt=control_dt)
+        ops = LawOps(const=(m.copy(),), state=(np.zeros(2 * n_dof + 1),))
         return ControllerKernel(atdentsm_law, g, ops, np.full(n_dof, self.k0))
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -11,6 +11,13 @@ from numba import njit
 from .._inline import allocation_free
 from ._common import model_torque, no_ops
 from .base import Controller, ControllerKernel, register
+
+
+class PDGains(NamedTuple):
+    """Gains of :func:`computed_torque_law`."""
+
+    kp: float
+    kd: float
 
 
 @allocation_free
@@ -21,7 +28,7 @@ def computed_torque_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scrat
     ``s`` reports ė + (K_p/K_d) e, the error dynamics' own sliding-like variable.
     """
     n = q.shape[0]
-    kp, kd = g[0], g[1]
+    kp, kd = g.kp, g.kd
     u = scratch[0]
     for i in range(n):
         e = q[i] - qr[i]
@@ -55,7 +62,7 @@ class ComputedTorquePD(Controller):
         """Default gains (the paper has no such baseline): poles at -20 rad/s."""
         return cls()
 
-    def lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
-        """The compiled law and its (empty) state."""
-        return ControllerKernel(computed_torque_law, np.array([self.kp, self.kd]), no_ops(),
+    def _lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
+        """The compiled law, :class:`PDGains`, no state."""
+        return ControllerKernel(computed_torque_law, self.gain_tuple(PDGains), no_ops(),
                                 np.zeros(0))  # fmt: skip

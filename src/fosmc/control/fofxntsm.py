@@ -11,8 +11,15 @@ from .._validation import check_choice
 from ..fractional import StreamingOperator
 from ..fractional._kernels import is_plain_soe
 from ..fractional._plans import FIRST_SAMPLES
-from ._fosmc_law import GAINS, fosmc_law, fosmc_law_soe
-from .base import Controller, ControllerKernel, register
+from ._fosmc_law import (
+    FosmcGains,
+    afosmc_law,
+    afosmc_law_soe,
+    fosmc_law,
+    fosmc_law_soe,
+    fxntsm_law,
+)
+from .base import Controller, ControllerKernel, LawOps, register
 
 __all__ = ["AFoFxNTSM", "FoFxNTSM", "FxNTSM"]
 
@@ -140,34 +147,33 @@ class FoFxNTSM(Controller):
         return cls()
 
     # -- lowering -------------------------------------------------------------------
-    def _gain_vector(self, control_dt: float) -> np.ndarray:
-        g = np.zeros(len(GAINS))
-        for i, k in enumerate(GAINS):
-            if k == "control_dt":
-                g[i] = control_dt
-            elif k in ("adaptive", "integer"):
-                g[i] = 0.0
-            elif hasattr(self, k):
-                g[i] = getattr(self, k)
-        return g
+    def _operators(self, n_dof: int, control_dt: float, horizon: float) -> LawOps:
+        """D^(α-1) ε (the surface's I^(1-α)), D^α ε (with ``first_sample``), D^α1 sign(s).
 
-    def lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
-        """The compiled law, gains, fractional operators (one channel per joint), l̂(0).
-
-        The operators are D^(α-1) ε (the surface's I^(1-α)), D^α ε (with
-        ``first_sample``) and D^α1 sign(s); see ``_fosmc_law``.
+        One channel per joint; the coefficients are the constants, the memories the state.
         """
-        ops = []
+        const, state = [], []
         for i, order in enumerate((self.alpha - 1.0, self.alpha, self.alpha1)):
             op = StreamingOperator(
                 order, control_dt, self.fractional_method, kind=self.fractional_kind,
                 first_sample=self.first_sample if i == 1 else "point",
                 horizon=max(horizon, control_dt), tol=self.tol, channels=n_dof,
             )  # fmt: skip
-            ops += [op.coefficients, op.state.copy()]
-        law = fosmc_law_soe if all(is_plain_soe(c) for c in ops[::2]) else fosmc_law
-        return ControllerKernel(law, self._gain_vector(control_dt), tuple(ops),
+            const.append(op.coefficients)
+            state.append(op.state.copy())
+        return LawOps(tuple(const), tuple(state))
+
+    def _lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
+        """The law (19)–(21), :class:`FosmcGains`, the three operators; no estimates."""
+        ops = self._operators(n_dof, control_dt, horizon)
+        soe = all(is_plain_soe(c) for c in ops.const)
+        return ControllerKernel(fosmc_law_soe if soe else fosmc_law, self._gains(control_dt), ops,
                                 np.zeros(3))  # fmt: skip
+
+    def _gains(self, control_dt: float) -> FosmcGains:
+        """The law's gains; those of the adaptation (34) are 0 but in AFoFxNTSM."""
+        return self.gain_tuple(FosmcGains, gamma1=0.0, gamma2=0.0, gamma3=0.0, omega=0.0,
+                               control_dt=control_dt)  # fmt: skip
 
 
 @register
@@ -209,11 +215,13 @@ class AFoFxNTSM(FoFxNTSM):
         """Section 5.2: the gains of FoFxNTSM.paper() with γ1 = γ2 = γ3 = 0.01, ω = 0.1."""
         return cls()
 
-    def lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
-        k = super().lower(n_dof, control_dt, horizon)
-        g = k.gains.copy()
-        g[GAINS.index("adaptive")] = 1.0
-        return k._replace(gains=g, adapt=np.array(self.l_hat0, dtype=float))
+    def _lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
+        """The law (32)–(34), :class:`FosmcGains`, the three operators, l̂(0)."""
+        ops = self._operators(n_dof, control_dt, horizon)
+        soe = all(is_plain_soe(c) for c in ops.const)
+        g = self.gain_tuple(FosmcGains, control_dt=control_dt)
+        return ControllerKernel(afosmc_law_soe if soe else afosmc_law, g, ops,
+                                np.array(self.l_hat0, dtype=float))  # fmt: skip
 
 
 @register
@@ -241,9 +249,7 @@ class FxNTSM(FoFxNTSM):
         """The gains of FoFxNTSM.paper(), without the fractional terms."""
         return cls()
 
-    def lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
-        k = super().lower(n_dof, control_dt, horizon)
-        g = k.gains.copy()
-        g[GAINS.index("integer")] = 1.0
-        g[GAINS.index("delta6")] = 0.0
-        return k._replace(gains=g)
+    def _lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
+        """The integer-order law, :class:`FosmcGains` with δ6 = 0, no operators."""
+        g = self._gains(control_dt)._replace(delta6=0.0)
+        return ControllerKernel(fxntsm_law, g, LawOps((), ()), np.zeros(3))

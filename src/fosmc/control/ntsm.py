@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -11,6 +11,15 @@ from numba import njit
 from .._inline import allocation_free
 from ._common import model_torque, no_ops, sig, switch
 from .base import Controller, ControllerKernel, register
+
+
+class NTSMGains(NamedTuple):
+    """Gains of :func:`ntsm_law`."""
+
+    beta: float
+    rho: float
+    eta: float
+    phi: float
 
 
 @allocation_free
@@ -23,7 +32,7 @@ def ntsm_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
     from the nominal model.
     """
     n = q.shape[0]
-    beta, rho, eta, phi = g[0], g[1], g[2], g[3]
+    beta, rho, eta, phi = g.beta, g.rho, g.eta, g.phi
     u = scratch[0]
     for i in range(n):
         e = q[i] - qr[i]
@@ -67,7 +76,6 @@ class NTSM(Controller):
         """Default gains (not in the paper): β = 10, ρ = 5/3, η = 20."""
         return cls()
 
-    def lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
-        """The compiled law and its (empty) state."""
-        g = np.array([self.beta, self.rho, self.eta, self.phi])
-        return ControllerKernel(ntsm_law, g, no_ops(), np.zeros(0))
+    def _lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
+        """The compiled law, :class:`NTSMGains`, no state."""
+        return ControllerKernel(ntsm_law, self.gain_tuple(NTSMGains), no_ops(), np.zeros(0))

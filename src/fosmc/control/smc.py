@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -13,12 +13,20 @@ from ._common import model_torque, no_ops, switch
 from .base import Controller, ControllerKernel, register
 
 
+class SMCGains(NamedTuple):
+    """Gains of :func:`smc_law`."""
+
+    lam: float
+    k: float
+    phi: float
+
+
 @allocation_free
 @njit(cache=True)
 def smc_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
     """s = ė + λ e;  τ = M̂ (q̈_d - λ ė - k sat(s/φ)) + ĥ (Slotine & Li 1991, §7.1–7.2)."""
     n = q.shape[0]
-    lam, k, phi = g[0], g[1], g[2]
+    lam, k, phi = g.lam, g.k, g.phi
     u = scratch[0]
     for i in range(n):
         e = q[i] - qr[i]
@@ -58,7 +66,6 @@ class SMC(Controller):
         """Default gains (not in the paper): λ = 10, k = 20, no boundary layer."""
         return cls()
 
-    def lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
-        """The compiled law and its (empty) state."""
-        return ControllerKernel(smc_law, np.array([self.lam, self.k, self.phi]), no_ops(),
-                                np.zeros(0))  # fmt: skip
+    def _lower(self, n_dof: int, control_dt: float, horizon: float) -> ControllerKernel:
+        """The compiled law, :class:`SMCGains`, no state."""
+        return ControllerKernel(smc_law, self.gain_tuple(SMCGains), no_ops(), np.zeros(0))

@@ -15,7 +15,7 @@ from .._validation import (
     check_real_array,
     check_type,
 )
-from ..control.base import Controller
+from ..control.base import Controller, ControllerKernel
 from ..robots.base import Manipulator
 from ..robots.kernels import DynamicsKernel as _KernelTuple
 from ..scenarios import Scenario
@@ -73,6 +73,16 @@ def _check_params(name: str, kernel: object, n: int) -> np.ndarray:
     if kernel.n_dof != n:
         raise ValueError(f"{name}.kernel() is for {kernel.n_dof} joints, the model has {n}")
     return check_finite_array(f"{name} parameters ({name}.kernel().params)", kernel.params)
+
+
+def _lowered(controller: Controller, n: int, control_dt: float, horizon: float) -> ControllerKernel:
+    """The controller's kernel, checked once (here too if a subclass overrides ``lower``)."""
+    ck = controller.lower(n, control_dt, horizon)
+    if type(controller).lower is Controller.lower:
+        return ck  # checked by Controller.lower
+    check_type(f"{controller.name}.lower()", ck, ControllerKernel,
+               "a fosmc.control.ControllerKernel")  # fmt: skip
+    return ck.checked(n, controller.name)
 
 
 def simulate(
@@ -198,14 +208,11 @@ def simulate(
     plant, nom = robot.kernel(), nominal.kernel()
     _check_params("robot", plant, n)
     _check_params("nominal", nom, n)
-    ck = controller.lower(n, control_dt, scenario.horizon)
-    ops = tuple(np.array(a, dtype=float) for a in ck.ops)
-    adapt = ck.adapt.copy()
-    check_finite_array(f"{controller.name} gains (controller.lower().gains)", ck.gains)
-    check_finite_array(f"{controller.name} initial state (controller.lower().adapt)", adapt)
-    for i, a in enumerate(ops):
-        check_finite_array(f"{controller.name} operator state (controller.lower().ops[{i}])", a)
-    need = (n_steps + 1) * (width + adapt.size) * 8 + sum(a.nbytes for a in ops)
+    ck = _lowered(controller, n, control_dt, horizon)
+    ops, adapt = ck.ops, ck.adapt
+    need = (n_steps + 1) * (width + adapt.size) * 8 + sum(
+        a.nbytes for a in (*ops.const, *ops.state)
+    )
     _check_memory(need, horizon, dt, n_steps)
     tmax = np.broadcast_to(tau_arr, (n,)).copy()
     N = n_steps + 1
