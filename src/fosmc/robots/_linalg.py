@@ -10,9 +10,9 @@ def cholesky_solve(A, b, L, out):
     Root-free LDLᵀ factorisation (Golub & Van Loan, Matrix Computations, 4th ed.,
     §4.1): the strict lower part of ``L`` holds w_ij = l_ij d_j, its diagonal the
     reciprocals 1/d_j, so that every step is a multiplication: no square roots
-    and one division per pivot (measured: no faster than a classical Cholesky
-    inside the RK4 stage, whose cost is the latency of the whole chain). Raises
-    if a pivot is not positive (a non-finite or not positive definite matrix).
+    and one division per pivot (its speed against a classical Cholesky: the
+    README's robot section). Raises if a pivot is not positive (a non-finite or
+    not positive definite matrix).
     """
     n = b.shape[0]
     for j in range(n):
@@ -86,9 +86,8 @@ def spd_solve(A, b, L, out):
 
     n = 3 by the adjugate (:func:`solve3_entries`), which inside the RK4 stage of the
     simulator is faster than LDLᵀ, whose pivots form a chain of dependent
-    divisions (measured during development in a stand-alone RK4 loop of the
-    AKB PUMA: 60 ns less a stage);
-    any other n by :func:`cholesky_solve`. ``b`` may be ``out``.
+    divisions (the figures: the README's robot section); any other n by
+    :func:`cholesky_solve`. ``b`` may be ``out``.
     """
     if b.shape[0] == 3:
         x0, x1, x2, ok = solve3_entries(
