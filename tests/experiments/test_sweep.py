@@ -157,3 +157,46 @@ def test_save_traces_and_friction(tmp_path):
     assert load(traces[0]).q.shape == (2001, 3)
     rows = read_rows(tmp_path)
     assert rows[0]["rms.q1"] != rows[1]["rms.q1"]  # different draws of the perturbation
+
+
+@pytest.mark.parametrize(
+    ("text", "key", "reason"),
+    [
+        ('[controller]\nname = "SMC"\n[scenario]\nname = "circle"\n', "scenario.name",
+         "must be one of paper, joint_sinusoid"),
+        ('[controller]\nname = "SMC"\n[scenario]\nname = "joint_sinusoid"\ncase = 1\n',
+         "scenario.case", "tracks a joint sinusoid"),
+    ],
+)  # fmt: skip
+def test_the_scenario_is_named_and_checked(tmp_path, text, key, reason):
+    path = _write(tmp_path, text)
+    with pytest.raises(ConfigError) as info:
+        load_sweep(path)
+    msg = str(info.value)
+    assert msg.startswith(f"{path}: {key}: ") and reason in msg, msg
+
+
+def test_the_scenario_defaults_by_the_robot_and_the_spec_has_one_layout():
+    sw = Sweep(controller="SMC", runs=2, horizon=0.1, perturbation=0.1)
+    assert sw.scenario == "paper"
+    sine = Sweep(controller="SMC", runs=2, horizon=0.1, scenario="joint_sinusoid",
+                 initial_error=0.01)  # fmt: skip
+    assert sine.scenario == "joint_sinusoid" and sine.case == 2
+    assert {f for f in vars(sw.plan()[0])} == {"index", "seed", "gains", "draws"}
+    assert sw.plan() != Sweep(controller="SMC", runs=2, horizon=0.1, seed=1).plan()
+
+
+def test_a_six_joint_robot_with_friction_runs(tmp_path):
+    pytest.importorskip("pinocchio")
+    from fosmc.robots import example_urdf
+
+    try:
+        example_urdf("ur5")
+    except FileNotFoundError:
+        pytest.skip("example-robot-data is not installed")
+    sw = Sweep(controller="ComputedTorquePD", robot="ur5", runs=2, horizon=0.05,
+               perturbation=0.2, viscous=(1.0,) * 6, initial_error=0.01)  # fmt: skip
+    assert sw.scenario == "joint_sinusoid"
+    run_sweep(sw, tmp_path, scheduler="serial")
+    rows = read_rows(tmp_path)
+    assert [r["status"] for r in rows] == ["ok", "ok"], rows

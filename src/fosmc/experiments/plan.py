@@ -5,8 +5,9 @@ The plan is the cartesian product of the grid axes, each point repeated
 of ``SeedSequence(seed)``, so that a run gives the same result wherever and
 whenever it is executed. The plan draws the run's random axes from it; the
 run itself then draws, from the same generator and in this order: the
-robot's parameter perturbation, the disturbance and uncertainty scales, and
-the initial offset of each of the robot's joints. The spec holds the
+robot's parameter perturbation (``robot.perturbed(rng, p)``, owned and
+documented by each robot), the disturbance and uncertainty scales, and the
+initial offset of each of the robot's joints. The spec holds the
 generator's state between the two, which keeps it of one size for every
 robot.
 """
@@ -16,13 +17,13 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Iterable, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .. import robots, scenarios
+from .. import scenarios
 from ..robots import Manipulator
-from .registry import make_robot
+from .registry import make_robot, with_friction
 
 if TYPE_CHECKING:
     from ..scenarios import Scenario
@@ -127,65 +128,6 @@ def plan_runs(sw: Sweep) -> list[RunSpec]:
     return specs
 
 
-def _friction(sw: Sweep, factors: np.ndarray) -> dict[str, Any]:
-    return {key: (np.asarray(v) * factors).tolist() if v else None
-            for key, v in (("viscous", sw.viscous), ("coulomb", sw.coulomb))}  # fmt: skip
-
-
-def perturbed_plant(sw: Sweep, nominal: Manipulator, rng: np.random.Generator | None
-                    ) -> Manipulator:  # fmt: skip
-    """The true plant: the nominal robot with the sweep's friction, perturbed.
-
-    Every factor is drawn from U(1 - p, 1 + p), ``p = sw.perturbation``: the
-    AKB PUMA's 23 inertial constants, 3 rotor inertias and 5 gravity terms
-    (in that order); a Corke model's link masses and inertias take the first
-    3 gravity factors; a URDF robot's link masses and inertias take the first
-    inertial factors. Friction is scaled with the rotor factors.
-
-    Parameters
-    ----------
-    sw : Sweep
-        The sweep (perturbation and friction).
-    nominal : Manipulator
-        The nominal robot, from :func:`fosmc.experiments.registry.make_robot`.
-    rng : numpy.random.Generator or None
-        The run's generator; None for the unperturbed plant (every factor 1).
-
-    Returns
-    -------
-    Manipulator
-        A new model.
-    """
-    p = sw.perturbation
-    n = nominal.n_dof
-
-    def draw(size: int) -> np.ndarray:
-        return np.ones(size) if rng is None else rng.uniform(1 - p, 1 + p, size)
-
-    k_inertia, k_motor, k_gravity = draw(23), draw(3), draw(5)
-    if isinstance(nominal, robots.Puma560):
-        return robots.Puma560(
-            nominal.inertia_constants * k_inertia,
-            nominal.motor_inertia * k_motor,
-            nominal.gravity_terms * k_gravity,
-            **_friction(sw, k_motor),
-        )
-    if isinstance(nominal, robots.DHRobot):
-        links = [dataclasses.replace(lk, mass=lk.mass * s,
-                                     inertia=np.asarray(lk.inertia_matrix()) * s)
-                 for lk, s in zip(nominal.links, k_gravity[:n], strict=True)]  # fmt: skip
-        return robots.DHRobot(links, nominal.gravity_vector, nominal.name, **_friction(sw, k_motor))
-    k = k_inertia[:n]
-    arrays = {
-        "parent": nominal.parent, "R0": nominal.R0, "p0": nominal.p0, "axis": nominal.axis,
-        "mass": nominal.masses * k, "com": nominal.coms,
-        "inertia": nominal.inertias * k[:, None, None], "armature": nominal.armature,
-    }  # fmt: skip
-    k_friction = k_motor[:n] if n <= 3 else draw(n)
-    return robots.URDFRobot(arrays, nominal.gravity_vector, nominal.joint_names, nominal.name,
-                            **_friction(sw, k_friction))  # fmt: skip
-
-
 def _scenario(sw: Sweep, n_dof: int, rng: np.random.Generator | None) -> tuple[Scenario, float,
                                                                                float]:  # fmt: skip
     if sw.scenario == "joint_sinusoid":
@@ -221,7 +163,7 @@ def run_setup(sw: Sweep, spec: RunSpec) -> RunDraws:
     """
     rng = spec.generator()
     nominal = make_robot(sw.robot)
-    plant = perturbed_plant(sw, nominal, rng)
+    plant = with_friction(nominal, sw.viscous, sw.coulomb).perturbed(rng, sw.perturbation)
     sc, dist, unc = _scenario(sw, nominal.n_dof, rng)
     return RunDraws(plant, nominal, sc, dist, unc)
 
@@ -241,4 +183,4 @@ def nominal_setup(sw: Sweep) -> RunDraws:
     """
     nominal = make_robot(sw.robot)
     sc, dist, unc = _scenario(sw, nominal.n_dof, None)
-    return RunDraws(perturbed_plant(sw, nominal, None), nominal, sc, dist, unc)
+    return RunDraws(with_friction(nominal, sw.viscous, sw.coulomb), nominal, sc, dist, unc)

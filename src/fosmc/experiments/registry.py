@@ -13,7 +13,14 @@ from collections.abc import Callable
 from .. import robots
 from ..robots import Manipulator
 
-__all__ = ["ROBOTS", "SCENARIOS", "URDF_EXAMPLES", "default_scenario", "make_robot"]
+__all__ = [
+    "ROBOTS",
+    "SCENARIOS",
+    "URDF_EXAMPLES",
+    "default_scenario",
+    "make_robot",
+    "with_friction",
+]
 
 
 def _puma560() -> Manipulator:
@@ -56,6 +63,38 @@ def make_robot(name: str) -> Manipulator:
         return ROBOTS[name]()
     path = robots.example_urdf(name) if name in URDF_EXAMPLES else name
     return robots.URDFRobot.from_urdf(path)
+
+
+def with_friction(robot: Manipulator, viscous: object, coulomb: object) -> Manipulator:
+    """A copy of ``robot`` with the joint friction of the true plant.
+
+    Parameters
+    ----------
+    robot : Manipulator
+        A model of :func:`make_robot` (AKB, DH or URDF).
+    viscous, coulomb : sequence of float or None
+        One value per joint; None or empty for none.
+
+    Returns
+    -------
+    Manipulator
+        ``robot`` itself if there is no friction, else a new model.
+    """
+    fr = {"viscous": list(viscous) or None if viscous is not None else None,
+          "coulomb": list(coulomb) or None if coulomb is not None else None}  # fmt: skip
+    if fr["viscous"] is None and fr["coulomb"] is None:
+        return robot
+    if isinstance(robot, robots.Puma560):
+        return robots.Puma560(robot.inertia_constants, robot.motor_inertia, robot.gravity_terms,
+                              **fr)  # fmt: skip
+    if isinstance(robot, robots.DHRobot):
+        return robots.DHRobot(robot.links, robot.gravity_vector, robot.name, **fr)
+    if isinstance(robot, robots.URDFRobot):
+        arrays = {"parent": robot.parent, "R0": robot.R0, "p0": robot.p0, "axis": robot.axis,
+                  "mass": robot.masses, "com": robot.coms, "inertia": robot.inertias,
+                  "armature": robot.armature}  # fmt: skip
+        return robots.URDFRobot(arrays, robot.gravity_vector, robot.joint_names, robot.name, **fr)
+    raise TypeError(f"cannot give friction to a {type(robot).__name__}")
 
 
 def default_scenario(n_dof: int) -> str:
