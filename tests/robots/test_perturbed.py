@@ -1,10 +1,10 @@
 """robot.perturbed(rng, scale): explicit generator, documented draws, physical results.
 
 The AKB PUMA's draws and products are those of ``fosmc sweep``: checked bit
-for bit against the sweep's code path today (``experiments.plan.perturbed_plant``)
-and against a copy of the code path of the first release (``Sweep.plan`` and
-``_robot`` of ``experiments/sweep.py`` at commit f82801a), so that the sweep can
-call ``perturbed`` and keep its Monte Carlo results.
+for bit against a copy of the code path of the first release (``Sweep.plan``
+and ``_robot`` of ``experiments/sweep.py`` at commit f82801a), and against the
+sweep's plant today (``experiments.plan.run_setup``, which calls ``perturbed``),
+so that the sweep's Monte Carlo results stay those of the first release.
 """
 
 import numpy as np
@@ -58,17 +58,17 @@ def test_akb_equals_the_first_sweeps_code_path(p, friction):
 
 @pytest.mark.parametrize("p", [0.0, 0.3])
 def test_akb_equals_the_sweeps_code_path_today(p):
+    """The sweep's plant (``plan.run_setup``) is ``perturbed``'s, and the first release's."""
     plan = pytest.importorskip("fosmc.experiments.plan")
     from fosmc.experiments.config import Sweep
 
     sw = Sweep(controller="SMC", runs=3, seed=11, perturbation=p, viscous=VISCOUS,
                coulomb=COULOMB, horizon=0.2)  # fmt: skip
     for spec in plan.plan_runs(sw):
-        ours, theirs = spec.generator(), spec.generator()
-        ref = plan.perturbed_plant(sw, plan.make_robot("Puma560"), theirs)
-        mine = Puma560(viscous=sw.viscous, coulomb=sw.coulomb).perturbed(ours, p)
-        _same_akb(mine, ref)
-        assert ours.bit_generator.state == theirs.bit_generator.state
+        theirs = plan.run_setup(sw, spec).plant
+        _same_akb(Puma560(viscous=VISCOUS, coulomb=COULOMB).perturbed(spec.generator(), p), theirs)
+        first, _ = _akb_of_the_first_sweep(11, 3, spec.index, p, VISCOUS, COULOMB)
+        _same_akb(theirs, first)
 
 
 def test_the_same_generator_state_gives_the_same_robot(robot):
