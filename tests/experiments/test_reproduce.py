@@ -199,10 +199,10 @@ def test_ctrl_c_stops_within_two_seconds_and_leaves_the_folder(tmp_path):
 
     out = tmp_path / "r"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "fosmc.cli", "reproduce", "--quick", "--quiet", "--out", str(out)],
+        [sys.executable, "-m", "fosmc.cli", "reproduce", "--quiet", "--out", str(out)],
         stderr=subprocess.PIPE, text=True, start_new_session=True,
     )  # fmt: skip
-    time.sleep(12.0)  # well into the simulations (they take about 25 s)
+    time.sleep(8.0)  # into the simulations of the full run (it takes 35-45 s)
     assert proc.poll() is None, "finished before the interrupt"
     t0 = time.monotonic()
     os.killpg(proc.pid, signal.SIGINT)
