@@ -233,6 +233,31 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Progress:
+    """A tqdm bar on stderr, made at the first update (which gives the total and the start)."""
+
+    def __init__(self, desc: str, unit: str, quiet: bool) -> None:
+        self.desc, self.unit, self.quiet, self.bar = desc, unit, quiet, None
+
+    def update(self, done: int, total: int) -> None:
+        if self.quiet:
+            return
+        if self.bar is None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=total, initial=done, desc=self.desc, unit=self.unit,
+                            file=sys.stderr)  # fmt: skip
+        self.bar.update(done - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _log(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .experiments._io import check_output_dir
     from .experiments.sweep import load_sweep, read_rows, run_sweep, summarize
@@ -245,29 +270,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     sw = load_sweep(args.config)
     out = args.out or f"fosmc-sweep-{Path(args.config).stem}"
     check_output_dir(out, "--out")
-    bar = None
-
-    def progress(done: int, total: int) -> None:
-        nonlocal bar
-        if args.quiet:
-            return
-        if bar is None:
-            from tqdm import tqdm
-
-            bar = tqdm(total=total, initial=done, desc="fosmc sweep", unit="run",
-                       file=sys.stderr)  # fmt: skip
-        bar.update(done - bar.n)
-
-    def log(msg: str) -> None:
-        print(msg, file=sys.stderr, flush=True)
+    bar = _Progress("fosmc sweep", "run", args.quiet)
+    progress, log = bar.update, _log
 
     try:
         table = run_sweep(sw, out, scheduler=args.scheduler, workers=args.workers,
                           save_traces=args.save_traces, progress=progress,
                           restart=args.restart, log=log)  # fmt: skip
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     print(summarize(read_rows(out, sw, warn=False)))
     print(f"wrote {table}")
     return 0
@@ -295,28 +306,14 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
     out = args.out or f"fosmc-tune-{Path(args.config).stem}"
     check_output_dir(out, "--out")
-    bar = None
-
-    def progress(done: int, total: int) -> None:
-        nonlocal bar
-        if args.quiet:
-            return
-        if bar is None:
-            from tqdm import tqdm
-
-            bar = tqdm(total=total, initial=done, desc="fosmc tune", unit="trial",
-                       file=sys.stderr)  # fmt: skip
-        bar.update(done - bar.n)
-
-    def log(msg: str) -> None:
-        print(msg, file=sys.stderr, flush=True)
+    bar = _Progress("fosmc tune", "trial", args.quiet)
+    progress, log = bar.update, _log
 
     try:
         report = tune(args.config, out, trials=args.trials, workers=args.workers,
                       restart=args.restart, progress=progress, log=log)  # fmt: skip
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
     print(report)
     return 0
 
