@@ -48,7 +48,7 @@ import argparse
 import sys
 
 from .. import __version__
-from . import cache, runs, studies
+from . import cache, ros2, runs, studies
 
 __all__ = ["build_parser", "main"]
 
@@ -73,6 +73,7 @@ def build_parser() -> argparse.ArgumentParser:
     studies.add_parsers(sub)
     realism.add_parser(sub)
     cache.add_parsers(sub)
+    ros2.add_parsers(sub)
     return p
 
 
