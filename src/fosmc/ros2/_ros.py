@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import types
+import warnings
 
 
 def _require():
@@ -25,6 +26,9 @@ def ros() -> types.SimpleNamespace:
     require = _require()
     what = "fosmc.ros2"
     rclpy = require("rclpy", "ros2", what)
+    with warnings.catch_warnings():  # lark-parser, which rosidl loads type support with
+        warnings.filterwarnings("ignore", "module 'sre_", DeprecationWarning)
+        require("rosidl_generator_py", "ros2", what)
     for m in ("std_msgs", "sensor_msgs", "trajectory_msgs", "rosgraph_msgs"):
         require(m, "ros2", what)
     from rclpy import executors, qos

@@ -105,6 +105,7 @@ class ControllerNode:
         self.origin: int | None = 0 if sim else None  # the stamp of t = 0, ns
         self.stale_ns = round(p["stale_timeout"] * 1e9)
         self.refused = self.resets = self.ticks = 0
+        self._warned: dict[str, float] = {}
         self.finished, self.stale = False, False
         self._latest = None  # (stamp ns, receipt ns, q, qd) of the last good state
         self._last_cmd: tuple[int, np.ndarray] | None = None
@@ -145,8 +146,14 @@ class ControllerNode:
 
     def _refuse(self, what: str, why: str) -> None:
         self.refused += 1
-        self.log.warning(f"refused {what} ({self.refused} so far): {why}",
-                         throttle_duration_sec=1.0)  # fmt: skip
+        self._warn_once_a_second(f"refused {what} ({self.refused} so far): {why}", why)
+
+    def _warn_once_a_second(self, text: str, key: str) -> None:
+        """Log ``text``, unless the same ``key`` was logged less than a second ago."""
+        now = time.monotonic()
+        if self._warned.get(key, -math.inf) + 1.0 <= now:
+            self._warned[key] = now
+            self.log.warning(text)
 
     def _on_state(self, msg) -> None:
         try:

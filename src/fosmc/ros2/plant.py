@@ -92,6 +92,7 @@ class PlantNode:
         self.names = self.model.joint_names or default_joint_names(robot)
         self.n_ticks = round(p["horizon"] / p["control_dt"])
         self.finished, self.refused = False, 0
+        self._warned: dict[str, float] = {}
         self.command = np.zeros(n)  # the latest good command (wall clock)
         keep = self.n_ticks + 1
         self.rec_t, self.rec_q = np.zeros(keep), np.zeros((keep, n))
@@ -143,8 +144,11 @@ class PlantNode:
             self.refused += 1
             why = (f"{a.size} values for {n} joints" if a.shape != (n,)
                    else f"not finite: {a.tolist()}")  # fmt: skip
-            self.log.warning(f"refused command ({self.refused} so far): {why}; holding the last",
-                             throttle_duration_sec=1.0)  # fmt: skip
+            now = time.monotonic()
+            if self._warned.get(why, -math.inf) + 1.0 <= now:  # each reason once a second
+                self._warned[why] = now
+                self.log.warning(f"refused command ({self.refused} so far): {why}; holding "
+                                 "the last")  # fmt: skip
             return None
         return a
 
