@@ -68,17 +68,18 @@ def main() -> None:
         print(f"(no UR5: {exc})")
     print(f"MuJoCo {mujoco.__version__}, fosmc {fosmc.__version__}; {ctrl.name}, dt {dt:g} s, "
           f"control_dt {control_dt:g} s, horizon {horizon:g} s, best of {repeat}\n")  # fmt: skip
-    print("| case | fosmc.simulate (s per sim. s) | fosmc.mujoco.simulate (s per sim. s) | "
+    print("| case | fosmc.simulate (s per sim. s) | engine='mujoco' (s per sim. s) | "
           "ratio | of which mj_step |")  # fmt: skip
     print("|---|---|---|---|---|")
     for label, robot, sc in cases:
         plant = fm.load(robot, dt=dt)
         warm = sc.replace(horizon=10 * control_dt)
         fosmc.simulate(robot, ctrl, warm, dt=dt, control_dt=control_dt)
-        fm.simulate(plant, ctrl, warm, dt=dt, control_dt=control_dt, nominal=robot)
+        fosmc.simulate(plant, ctrl, warm, dt=dt, control_dt=control_dt, nominal=robot,
+                       engine="mujoco")  # fmt: skip
         run_f = partial(fosmc.simulate, robot, ctrl, sc, dt=dt, control_dt=control_dt)
-        run_m = partial(fm.simulate, plant, ctrl, sc, dt=dt, control_dt=control_dt,
-                        nominal=robot)  # fmt: skip
+        run_m = partial(fosmc.simulate, plant, ctrl, sc, dt=dt, control_dt=control_dt,
+                        nominal=robot, engine="mujoco")  # fmt: skip
         t_f = best(run_f, repeat) / horizon
         t_m = best(run_m, repeat) / horizon
         t_step = mj_step_only(plant, round(horizon / dt), repeat) / dt

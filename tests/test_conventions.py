@@ -377,7 +377,7 @@ CLOSED_CALLS = {
     "fosmc.fractional.streaming.StreamingOperator": lambda: fosmc.fractional.StreamingOperator(
         0.5, 0.1, bogus=1
     ),
-    "fosmc.sim.simulate.simulate": lambda: fosmc.simulate(None, None, None, bogus=1),
+    "fosmc.simulation.simulate": lambda: fosmc.simulate(None, None, None, bogus=1),
     "fosmc.control.fofxntsm.FoFxNTSM": lambda: fosmc.control.FoFxNTSM(bogus=1),
     "fosmc.scenarios.joint_sinusoid": lambda: fosmc.scenarios.joint_sinusoid(3, bogus=1),
     "fosmc.metrics.summary": lambda: fosmc.metrics.summary(None, bogus=1),

@@ -478,7 +478,7 @@ value's source is in the report. The study is resumable (a killed run,
 started again, repeats nothing) and took 301 s on 2 cores (840 runs;
 `--quick`: 51 s with an empty loop cache, 10 s with it, every output marked
 QUICK; measured on 2026-12-16). The simulator models the drive
-(`fosmc.simulate(..., sensor=Sensor(...), delay=1)`), and every law reads, as
+(`fosmc.simulate(..., drive=Drive(sensor=Sensor(...), delay=1))`), and every law reads, as
 the torque of the last period, the torque the actuators applied: before this,
 ATDENTSM's time-delay estimate used its own unsaturated command and integrated
 the saturation excess, and at 50 % of the limits it diverged at t = 4.8 s; now

@@ -1,15 +1,22 @@
 """fosmc: fractional-order, fixed-time, adaptive sliding-mode control of robot manipulators.
 
-Public surface: :func:`simulate`, :class:`SimulationResult`, and the subpackages
+Public surface: :func:`simulate` with its settings (:class:`Drive`, :class:`Bounds`,
+:class:`Sensor`), :class:`SimulationResult`, and the subpackages
 ``fractional``, ``robots``, ``control``, ``scenarios``, ``metrics`` and ``theory``.
 """
 
 from . import control, fractional, metrics, robots, scenarios, theory
-from .sim import SimulationDiverged, SimulationResult, load, simulate
+from ._extras import MissingExtraError
+from .sim import Bounds, Drive, Sensor, SimulationDiverged, SimulationResult, load
+from .simulation import simulate
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "Bounds",
+    "Drive",
+    "MissingExtraError",
+    "Sensor",
     "SimulationDiverged",
     "SimulationResult",
     "__version__",

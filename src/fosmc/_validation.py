@@ -36,8 +36,11 @@ def check_range(
     """Check that ``value`` is finite and lies in the interval given by the bounds.
 
     The error message names the parameter, its value and the interval, for
-    example ``order must lie in [-1, 1], got 1.5``.
+    example ``order must lie in [-1, 1], got 1.5``. A bool or a string is no
+    number here (``True`` is not taken as 1, nor ``"2"`` as 2): a ``TypeError``.
     """
+    if isinstance(value, (bool, np.bool_, str, bytes)):
+        raise TypeError(f"{name} must be a real number, got {value!r}")
     try:
         v = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):

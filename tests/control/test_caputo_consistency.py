@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import fosmc
-from fosmc import control, robots, scenarios, theory
+from fosmc import Bounds, control, robots, scenarios, theory
 from fosmc.control.fofxntsm import FRACTIONAL_KINDS
 from fosmc.fractional import StreamingOperator
 
@@ -31,7 +31,7 @@ def _run(kind: str, m: float):
     qd0 = base.reference_at([0.0])[0][0]
     ctrl = control.FoFxNTSM.paper().replace(fractional_kind=kind)
     res = fosmc.simulate(ROBOT, ctrl, base.replace(q0=qd0 - m), dt=DT, control_dt=DT,
-                         q_bound=1e3, tau_bound=1e12)  # fmt: skip
+                         bounds=Bounds(q=1e3, tau=1e12))  # fmt: skip
     return ctrl, res
 
 

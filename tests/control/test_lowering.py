@@ -10,7 +10,7 @@ import pytest
 
 from fosmc import control
 from fosmc.control import _fosmc_law, afontsm, atdentsm, computed_torque, ntsm, smc
-from fosmc.control.base import ControllerKernel, LawOps
+from fosmc.law import ControllerKernel, LawOps
 
 
 @pytest.mark.parametrize("name", control.available())

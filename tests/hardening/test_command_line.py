@@ -5,7 +5,6 @@ import sys
 
 import pytest
 
-import fosmc.sim
 from fosmc.cli import main
 
 from ._util import SMALL_SWEEP, SMALL_TUNE, needs_ur5, write
@@ -57,7 +56,7 @@ def no_run(monkeypatch):
     def refuse(*a, **k):
         raise AssertionError("the run started before the arguments were checked")
 
-    monkeypatch.setattr(fosmc.sim, "simulate", refuse)
+    monkeypatch.setattr(importlib.import_module("fosmc.simulation"), "simulate", refuse)
     monkeypatch.setattr(importlib.import_module("fosmc.experiments.compare"), "compare", refuse)
 
 

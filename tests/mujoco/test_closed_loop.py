@@ -19,9 +19,15 @@ from numba import njit
 mujoco = pytest.importorskip("mujoco")
 
 import fosmc  # noqa: E402
-from fosmc import control, robots, scenarios  # noqa: E402
-from fosmc.mujoco import regularised_robot, simulate  # noqa: E402
+from fosmc import Bounds, Drive, control, robots, scenarios  # noqa: E402  # noqa: E402
+from fosmc.mujoco import regularised_robot  # noqa: E402
 from fosmc.mujoco.mjcf import tree_arrays  # noqa: E402
+
+
+def simulate(*args, **kwargs):
+    """``fosmc.simulate`` on the MuJoCo engine."""
+    return fosmc.simulate(*args, engine="mujoco", **kwargs)
+
 
 BOUND = 1e-10
 
@@ -73,7 +79,7 @@ def test_time_dependent_force_friction_saturation_and_delay(ur5):
         external=_time_push, external_params=np.array([5.0, 0.3])
     )
     ctrl = control.get("ComputedTorquePD").paper()
-    kw = {"tau_max": np.array([150, 150, 150, 28, 28, 28.0]), "delay": 1}
+    kw = {"drive": Drive(tau_max=np.array([150, 150, 150, 28, 28, 28.0]), delay=1)}
     a = fosmc.simulate(arm, ctrl, sc, **kw)
     b = simulate(arm, ctrl, sc, **kw)
     assert np.max(np.abs(a.tau)) >= 28.0  # saturation was reached
@@ -86,9 +92,9 @@ def test_divergence_is_reported_like_fosmc(ur5):
     ctrl = control.get("ComputedTorquePD").paper()
     sc = scenarios.joint_sinusoid(6, horizon=0.5, initial_error=0.3)
     with pytest.raises(fosmc.SimulationDiverged) as a:
-        fosmc.simulate(ur5, ctrl, sc, q_bound=0.2)
+        fosmc.simulate(ur5, ctrl, sc, bounds=Bounds(q=0.2))
     with pytest.raises(fosmc.SimulationDiverged) as b:
-        simulate(ur5, ctrl, sc, q_bound=0.2)
+        simulate(ur5, ctrl, sc, bounds=Bounds(q=0.2))
     assert b.value.reason == a.value.reason and b.value.time == a.value.time
 
 
@@ -105,7 +111,7 @@ def test_non_finite_state_is_reported_like_fosmc(tmp_path, monkeypatch):
     sc = scenarios.joint_sinusoid(3, horizon=0.1).replace(
         external=_blow_up, external_params=np.zeros(1)
     )
-    kw = {"q_bound": np.inf, "tau_bound": np.inf}
+    kw = {"bounds": Bounds(q=np.inf, tau=np.inf)}
     with pytest.raises(fosmc.SimulationDiverged) as a:
         fosmc.simulate(puma, ctrl, sc, **kw)
     with pytest.raises(fosmc.SimulationDiverged) as b:

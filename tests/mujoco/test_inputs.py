@@ -5,8 +5,16 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
+import fosmc  # noqa: E402
 from fosmc import control, robots, scenarios  # noqa: E402
-from fosmc.mujoco import load, robot_from_model, simulate  # noqa: E402
+from fosmc.mujoco import load, robot_from_model  # noqa: E402
+from tests._settings import as_settings  # noqa: E402
+
+
+def simulate(*args, **kwargs):
+    """``fosmc.simulate`` on the MuJoCo engine."""
+    return fosmc.simulate(*args, engine="mujoco", **kwargs)
+
 
 CTRL = control.get("ComputedTorquePD").paper()
 PUMA = robots.puma560_corke(3)
@@ -26,9 +34,9 @@ def _hinge(extra="", joint='type="hinge"'):
     [
         ({"controller": "SMC"}, TypeError, "controller must be"),
         ({"scenario": None}, TypeError, "scenario must be"),
-        ({"dt": 0.0}, ValueError, "dt must be finite and > 0"),
-        ({"dt": np.nan}, ValueError, "dt must be finite"),
-        ({"dt": True}, TypeError, "dt must be a number"),
+        ({"dt": 0.0}, ValueError, r"dt must lie in \(0, inf\)"),
+        ({"dt": np.nan}, ValueError, r"dt must lie in \(0, inf\), got nan"),
+        ({"dt": True}, TypeError, "dt must be a real number"),
         ({"control_dt": 1.5e-4}, ValueError, "integer multiple of dt"),
         ({"dt": 2e-3, "control_dt": 1e-3}, ValueError, "must not exceed control_dt"),
         ({"scenario": scenarios.joint_sinusoid(2, horizon=0.1)}, ValueError, "2 joints"),
@@ -43,7 +51,8 @@ def _hinge(extra="", joint='type="hinge"'):
 def test_bad_arguments(kwargs, err, match):
     args = {"model": PUMA, "controller": CTRL, "scenario": SC, **kwargs}
     with pytest.raises(err, match=match):
-        simulate(args.pop("model"), args.pop("controller"), args.pop("scenario"), **args)
+        simulate(args.pop("model"), args.pop("controller"), args.pop("scenario"),
+                 **as_settings(**args))  # fmt: skip
 
 
 @pytest.mark.parametrize(

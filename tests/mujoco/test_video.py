@@ -5,9 +5,16 @@ import pytest
 
 pytest.importorskip("mujoco")
 
+import fosmc
 from fosmc import control, robots, scenarios
 from fosmc.cli import main
-from fosmc.mujoco import render, simulate
+from fosmc.mujoco import render
+
+
+def simulate(*args, **kwargs):
+    """``fosmc.simulate`` on the MuJoCo engine."""
+    return fosmc.simulate(*args, engine="mujoco", **kwargs)
+
 
 PUMA = robots.puma560_corke(3)
 

@@ -126,7 +126,7 @@ def test_blended_scenario_checks_its_input():
 
 def test_encoder_condition_quantizes_what_the_controller_sees():
     st, res = run("encoder", horizon=0.5)
-    sensor = st.kwargs["sensor"]
+    sensor = st.kwargs["drive"].sensor
     np.testing.assert_allclose(sensor.resolutions(3), encoder_resolution())
     assert sensor.velocity == "difference" and sensor.cutoff == cd.VELOCITY_CUTOFF
     _, ideal = run("ideal", horizon=0.5)
@@ -139,7 +139,7 @@ def test_the_filter_conditions_change_only_the_cutoff():
         c = cd.condition(key)
         assert c.cutoff == fc != base.cutoff
         st = cd.setup(c, 2, 0.5, 1e-4, 0)
-        assert st.kwargs["sensor"].cutoff == fc
+        assert st.kwargs["drive"].sensor.cutoff == fc
         assert {k: v for k, v in vars(c).items() if k not in ("key", "label", "cutoff")} == {
             k: v for k, v in vars(base).items() if k not in ("key", "label", "cutoff")
         }

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import fosmc
-from fosmc import control, metrics, robots, scenarios, theory
+from fosmc import Bounds, Drive, control, metrics, robots, scenarios, theory
 
 ROBOT = robots.Puma560()
 
@@ -123,7 +123,7 @@ def test_divergence_raises_with_time_and_state():
     sc = scenarios.paper_case(2, 5.0).replace(external_params=np.array([1.0, 200.0]))
     weak = control.FoFxNTSM.paper().replace(delta4=1e-3, delta5=1e-3)
     with pytest.raises(fosmc.SimulationDiverged, match=r"diverged at t = .* s .*q = "):
-        fosmc.simulate(ROBOT, weak, sc, q_bound=0.5)
+        fosmc.simulate(ROBOT, weak, sc, bounds=Bounds(q=0.5))
 
 
 def test_result_fields_and_round_trip(tmp_path, case2):
@@ -139,12 +139,12 @@ def test_result_fields_and_round_trip(tmp_path, case2):
 def test_saturation_and_seeded_noise():
     sc = scenarios.paper_case(2, 1.0)
     c = control.AFoFxNTSM.paper()
-    sat = fosmc.simulate(ROBOT, c, sc, tau_max=[80.0, 150.0, 60.0])
+    sat = fosmc.simulate(ROBOT, c, sc, drive=Drive(tau_max=[80.0, 150.0, 60.0]))
     assert np.all(np.abs(sat.tau) <= [80.0, 150.0, 60.0])
     assert np.any(np.isclose(np.abs(sat.tau), [80.0, 150.0, 60.0]))  # it does bind
-    a = fosmc.simulate(ROBOT, c, sc, noise=(1e-4, 1e-3), seed=3)
-    b = fosmc.simulate(ROBOT, c, sc, noise=(1e-4, 1e-3), seed=3)
-    d = fosmc.simulate(ROBOT, c, sc, noise=(1e-4, 1e-3), seed=4)
+    a = fosmc.simulate(ROBOT, c, sc, drive=Drive(noise=(1e-4, 1e-3), seed=3))
+    b = fosmc.simulate(ROBOT, c, sc, drive=Drive(noise=(1e-4, 1e-3), seed=3))
+    d = fosmc.simulate(ROBOT, c, sc, drive=Drive(noise=(1e-4, 1e-3), seed=4))
     np.testing.assert_array_equal(a.q, b.q)
     assert np.max(np.abs(a.q - d.q)) > 0
     clean = fosmc.simulate(ROBOT, c, sc)

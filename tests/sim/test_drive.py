@@ -13,9 +13,9 @@ import pytest
 from numba import njit
 
 import fosmc
-from fosmc import control, robots, scenarios
+from fosmc import Drive, control, robots, scenarios
 from fosmc.control._common import sig, switch
-from fosmc.control.base import ControllerKernel
+from fosmc.law import ControllerKernel
 from fosmc.sim import Sensor
 
 SC = scenarios.paper_case(2, 0.2)
@@ -64,7 +64,7 @@ def _ticks(r, control_dt):
 def test_an_encoder_gives_only_multiples_of_its_resolution():
     res = np.array([1e-3, 2.5e-4, 4e-3])
     r = fosmc.simulate(ROBOT, _with_law(_show_q_law), SC, control_dt=1e-3,
-                       sensor=Sensor(resolution=tuple(res)))  # fmt: skip
+                       drive=Drive(sensor=Sensor(resolution=tuple(res))))  # fmt: skip
     qm = r.s[_ticks(r, 1e-3)]
     counts = qm / res
     np.testing.assert_allclose(counts, np.round(counts), rtol=0, atol=1e-9)
@@ -78,7 +78,9 @@ def test_an_encoder_gives_only_multiples_of_its_resolution():
 def test_differenced_velocity_is_the_filtered_difference_of_the_measured_position():
     cdt, fc = 1e-3, 50.0
     sensor = Sensor(resolution=1e-4, velocity="difference", cutoff=fc)
-    vel = fosmc.simulate(ROBOT, _with_law(_show_qd_law), SC, control_dt=cdt, sensor=sensor)
+    vel = fosmc.simulate(
+        ROBOT, _with_law(_show_qd_law), SC, control_dt=cdt, drive=Drive(sensor=sensor)
+    )
     # the measured position of this run: the true q at each tick, to the nearest count
     # (one run, not a second one with a law that records q: two loops compiled apart may
     # round the plant differently, and a count could flip)
@@ -91,7 +93,7 @@ def test_differenced_velocity_is_the_filtered_difference_of_the_measured_positio
     np.testing.assert_allclose(v, expect, rtol=1e-12, atol=1e-12)
     assert np.all(v[0] == 0.0)  # a drive starts from rest
     raw = fosmc.simulate(ROBOT, _with_law(_show_qd_law), SC, control_dt=cdt,
-                         sensor=Sensor(velocity="difference"))  # fmt: skip
+                         drive=Drive(sensor=Sensor(velocity="difference")))  # fmt: skip
     assert not np.allclose(raw.s, vel.s)  # the filter does something
 
 
@@ -99,7 +101,7 @@ def test_a_delay_shifts_the_torque_by_exactly_one_control_period():
     cdt = 1e-3
     ctrl = _with_law(_open_loop_law)
     now = fosmc.simulate(ROBOT, ctrl, SC, control_dt=cdt)
-    late = fosmc.simulate(ROBOT, ctrl, SC, control_dt=cdt, delay=1)
+    late = fosmc.simulate(ROBOT, ctrl, SC, control_dt=cdt, drive=Drive(delay=1))
     ratio = round(cdt / now.settings["dt"])
     # (the last sample, at the horizon, is no tick: each run holds its last torque there)
     np.testing.assert_array_equal(late.tau[ratio:-1], now.tau[: -ratio - 1])
@@ -133,7 +135,7 @@ def test_the_tde_estimates_from_the_torque_actually_applied():
     cdt = 1e-4  # dt = control_dt: every step is a tick, and the recorded state is measured
     ctrl = control.ATDENTSM.paper()
     tmax = np.array([60.0, 60.0, 20.0])
-    r = fosmc.simulate(ROBOT, ctrl, SC, dt=cdt, control_dt=cdt, tau_max=tmax)
+    r = fosmc.simulate(ROBOT, ctrl, SC, dt=cdt, control_dt=cdt, drive=Drive(tau_max=tmax))
     saturated = np.abs(r.tau) >= tmax - 1e-12
     assert saturated[:, 1].sum() > 10  # the limit binds, for a while
     for applied, close in ((True, True), (False, False)):
@@ -170,10 +172,12 @@ def test_a_bad_sensor_is_refused(kwargs, match):
 def test_bad_drive_options_are_refused_before_compiling():
     c = control.SMC.paper()
     with pytest.raises(ValueError, match="sensor resolution has 2 values, the robot has 3"):
-        fosmc.simulate(ROBOT, c, SC, sensor=Sensor(resolution=(1e-3, 1e-3)))
+        fosmc.simulate(ROBOT, c, SC, drive=Drive(sensor=Sensor(resolution=(1e-3, 1e-3))))
     with pytest.raises(ValueError, match="delay"):
-        fosmc.simulate(ROBOT, c, SC, delay=2)
+        fosmc.simulate(ROBOT, c, SC, drive=Drive(delay=2))
     with pytest.raises(TypeError, match="sensor"):
-        fosmc.simulate(ROBOT, c, SC, sensor={"resolution": 1e-3})
+        fosmc.simulate(ROBOT, c, SC, drive=Drive(sensor={"resolution": 1e-3}))
     with pytest.raises(ValueError, match="noise on the velocity has no meaning"):
-        fosmc.simulate(ROBOT, c, SC, noise=(0.0, 1e-3), sensor=Sensor(velocity="difference"))
+        fosmc.simulate(
+            ROBOT, c, SC, drive=Drive(noise=(0.0, 1e-3), sensor=Sensor(velocity="difference"))
+        )

@@ -13,8 +13,9 @@ import pytest
 
 import fosmc
 from fosmc import control, robots, scenarios
+from tests._settings import as_settings
 
-simulate_module = importlib.import_module("fosmc.sim.simulate")  # the module, not the function
+simulate_module = importlib.import_module("fosmc.sim.engine")
 memory_module = importlib.import_module("fosmc.sim.memory")
 
 ROBOT = robots.Puma560()
@@ -34,7 +35,8 @@ def _no_loop(monkeypatch):
 
 def sim(**kw):
     args = {"robot": ROBOT, "controller": CTRL, "scenario": SC} | kw
-    return fosmc.simulate(args.pop("robot"), args.pop("controller"), args.pop("scenario"), **args)
+    return fosmc.simulate(args.pop("robot"), args.pop("controller"), args.pop("scenario"),
+                          **as_settings(**args))  # fmt: skip
 
 
 # --- steps and horizon --------------------------------------------------------------

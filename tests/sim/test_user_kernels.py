@@ -13,7 +13,7 @@ from numba import njit
 
 import fosmc
 from fosmc import _inline, control, robots, scenarios
-from fosmc.control.base import ControllerKernel
+from fosmc.law import ControllerKernel
 from fosmc.robots.kernels import akb_mass_bias, tree_mass_bias
 
 SC = scenarios.paper_case(2, 0.3)

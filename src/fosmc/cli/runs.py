@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import fractional as fr
+from ..simulation import ENGINES
 
 
 def _cmd_soe(args: argparse.Namespace) -> int:
@@ -50,7 +51,7 @@ def _load_robot(spec: str):
 def _cmd_simulate(args: argparse.Namespace) -> int:
     from .. import control, metrics, robots, scenarios
     from .._io import atomic_save_path, atomic_savefig, check_output_file
-    from ..sim import simulate
+    from ..simulation import simulate
 
     if args.robot and args.scenario is not None:
         raise ValueError("--scenario does not apply with --robot: a URDF arm tracks a joint "
@@ -84,20 +85,17 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     else:
         robot = robots.Puma560()
         sc = scenarios.paper_case(2 if args.scenario is None else args.scenario, args.horizon)
-    if args.engine == "mujoco":
-        plant = mj.load(robot, dt=args.dt)
-        res = mj.simulate(plant, ctrl, sc, dt=args.dt, control_dt=args.control_dt, nominal=robot)
-    else:
-        res = simulate(robot, ctrl, sc, dt=args.dt, control_dt=args.control_dt)
+    res = simulate(robot, ctrl, sc, dt=args.dt, control_dt=args.control_dt, engine=args.engine)
     fmt = lambda a: "  ".join(f"{v:.4g}" for v in np.atleast_1d(a))  # noqa: E731
     label = robot.name if args.robot else "the AKB PUMA 560"
     which = f"{ctrl.name} (gains from {args.gains})" if args.gains else f"{ctrl.name} (.paper())"
     print(f"{which} on {label}, {sc.name}, horizon {args.horizon:g} s, "
           f"dt {args.dt:g} s, control_dt {args.control_dt:g} s")  # fmt: skip
-    if args.engine == "mujoco":
-        print(f"engine                   : MuJoCo {mj.mujoco.__version__} (RK4 at dt; fosmc's "
+    if "mujoco" in res.settings:  # what that engine did to the model
+        mjs = res.settings["mujoco"]
+        print(f"engine                   : MuJoCo {mjs['version']} (RK4 at dt; fosmc's "
               "runtime step every control_dt)")  # fmt: skip
-        for change in plant.changes:
+        for change in mjs["regularised"]:
             print(f"regularised for MuJoCo   : {change}")
     print(f"RMS error (rad)          : {fmt(metrics.rms(res))}")
     print(f"settling |e| < 1e-2 (s)  : {fmt(metrics.settling_time(res, 1e-2))}")
@@ -218,7 +216,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     m.add_argument("--save", metavar="FILE", help="save the result (.npz)")
     m.add_argument("--gains", metavar="FILE", help="controller and gains from a TOML file "
                    "(e.g. the best_gains.toml of fosmc tune)")  # fmt: skip
-    m.add_argument("--engine", choices=("fosmc", "mujoco"), default="fosmc",
+    m.add_argument("--engine", choices=tuple(ENGINES), default="fosmc",
                    help="who integrates the arm: fosmc's compiled loop (default) or MuJoCo "
                    "(needs --robot and fosmc[mujoco])")  # fmt: skip
     m.add_argument("--video", metavar="FILE", help="write a video of the run (.gif, or .mp4 "

@@ -3,9 +3,10 @@
 ``get(name)`` returns a controller class, ``available()`` lists the names.
 """
 
+from ..law import ControllerKernel, LawOps
 from .afontsm import AFoNTSM
 from .atdentsm import ATDENTSM
-from .base import Controller, ControllerKernel, LawOps, available, get, register
+from .base import Controller, available, get, register
 from .computed_torque import ComputedTorquePD
 from .fofxntsm import AFoFxNTSM, FoFxNTSM, FxNTSM
 from .ntsm import NTSM

@@ -2,7 +2,7 @@
 
 from numba import njit
 
-from .base import LawOps
+from ..law import LawOps
 
 
 @njit(cache=True, inline="always")

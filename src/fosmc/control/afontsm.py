@@ -27,8 +27,9 @@ from numba import njit
 from .._inline import allocation_free
 from ..fractional import StreamingOperator
 from ..fractional.compiled import stream_step
+from ..law import ControllerKernel, LawOps
 from ._common import law_doc, model_torque, sig, switch
-from .base import Controller, ControllerKernel, LawOps, register
+from .base import Controller, register
 
 
 class AFoNTSMGains(NamedTuple):

@@ -35,8 +35,9 @@ import numpy as np
 from numba import njit
 
 from .._inline import allocation_free
+from ..law import ControllerKernel, LawOps
 from ._common import law_doc, sig, switch
-from .base import Controller, ControllerKernel, LawOps, register
+from .base import Controller, register
 
 
 class ATDENTSMGains(NamedTuple):

@@ -10,6 +10,7 @@ import numpy as np
 from .._validation import check_choice
 from ..fractional import StreamingOperator
 from ..fractional.compiled import FIRST_SAMPLES, is_plain_soe
+from ..law import ControllerKernel, LawOps
 from ._fosmc_law import (
     FosmcGains,
     afosmc_law,
@@ -18,7 +19,7 @@ from ._fosmc_law import (
     fosmc_law_soe,
     fxntsm_law,
 )
-from .base import Controller, ControllerKernel, LawOps, register
+from .base import Controller, register
 
 __all__ = ["AFoFxNTSM", "FoFxNTSM", "FxNTSM"]
 

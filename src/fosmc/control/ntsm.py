@@ -9,8 +9,9 @@ import numpy as np
 from numba import njit
 
 from .._inline import allocation_free
+from ..law import ControllerKernel
 from ._common import law_doc, model_torque, no_ops, sig, switch
-from .base import Controller, ControllerKernel, register
+from .base import Controller, register
 
 
 class NTSMGains(NamedTuple):

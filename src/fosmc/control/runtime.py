@@ -21,15 +21,16 @@ from __future__ import annotations
 import dataclasses
 import math
 import warnings
+from typing import Any
 
 import numpy as np
 
 from .._validation import check_positive, check_type
+from ..law import check_controller, lowered
 from ..robots.base import Manipulator
 from ..sim import cache
 from ..sim import tick as tpl
 from ..sim.tick import Layout
-from .base import Controller, lowered
 
 __all__ = ["Runtime", "Snapshot"]
 
@@ -88,13 +89,13 @@ class Runtime:
 
     def __init__(
         self,
-        controller: Controller,
+        controller: Any,
         robot: Manipulator,
         control_dt: float,
         horizon: float,
         nominal: Manipulator | None = None,
     ) -> None:
-        check_type("controller", controller, Controller, "a fosmc.control.Controller")
+        check_controller("controller", controller)
         check_type("robot", robot, Manipulator, "a fosmc.robots.Manipulator")
         if nominal is not None:
             check_type("nominal", nominal, Manipulator, "a fosmc.robots.Manipulator or None")

@@ -11,7 +11,8 @@ import numpy as np
 
 from .. import control, metrics, robots, scenarios
 from .._io import atomic_savefig, atomic_write_text
-from ..sim import SimulationDiverged, SimulationResult, simulate
+from ..sim import SimulationDiverged, SimulationResult
+from ..simulation import simulate
 
 __all__ = ["ComparisonRow", "compare", "write_comparison"]
 

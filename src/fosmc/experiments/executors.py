@@ -10,7 +10,6 @@ are shared with ``fosmc tune``'s workers.
 from __future__ import annotations
 
 import contextlib
-import importlib
 import os
 import signal
 import sys
@@ -19,6 +18,8 @@ import time
 import warnings
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any
+
+from .._extras import MissingExtraError, require
 
 __all__ = [
     "MissingExtraError",
@@ -31,36 +32,6 @@ __all__ = [
     "stop_processes",
     "worker_init",
 ]
-
-
-class MissingExtraError(RuntimeError):
-    """An optional dependency is not installed; the message names the extra to install."""
-
-
-def require(module: str, extra: str, what: str) -> Any:
-    """Import ``module``, or raise :class:`MissingExtraError` naming ``fosmc[extra]``.
-
-    Parameters
-    ----------
-    module : str
-        The module to import.
-    extra : str
-        The fosmc extra that installs it.
-    what : str
-        What needs it, for the message.
-
-    Returns
-    -------
-    module
-        The imported module.
-    """
-    try:
-        return importlib.import_module(module)
-    except ImportError as exc:
-        raise MissingExtraError(
-            f"{what} needs the optional dependency {exc.name or module!r}: "
-            f"pip install 'fosmc[{extra}]'"
-        ) from None
 
 
 # --- processes --------------------------------------------------------------------------------

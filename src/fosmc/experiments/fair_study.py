@@ -14,7 +14,8 @@ from collections.abc import Callable
 from typing import Any
 
 from .. import control, metrics, robots, scenarios
-from ..sim import SimulationDiverged, simulate
+from ..sim import SimulationDiverged
+from ..simulation import simulate
 from .fair_fronts import _objectives
 from .fair_space import PROPOSED, SPACES, build_controller, paper_params
 

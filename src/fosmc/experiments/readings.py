@@ -24,7 +24,8 @@ from collections.abc import Callable
 import numpy as np
 
 from .. import control, metrics, robots, scenarios
-from ..sim import SimulationDiverged, simulate
+from ..sim import SimulationDiverged
+from ..simulation import simulate
 from ._paper import PAPER_RMS
 
 __all__ = ["INITIAL", "closest", "reading_scenario", "readings_table"]

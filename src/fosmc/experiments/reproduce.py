@@ -29,8 +29,8 @@ from pathlib import Path
 
 from .. import __version__, control, robots, scenarios
 from .._io import atomic_write_text, check_replaceable, swap_in
-from ..sim import simulate
 from ..sim.platform import compile_platform
+from ..simulation import simulate
 from . import claims, claims_single, fair_space
 from ._paper import PAPER_RMS
 from .adaptation import adaptation_report

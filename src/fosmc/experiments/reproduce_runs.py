@@ -19,7 +19,8 @@ from typing import NamedTuple
 import numpy as np
 
 from .. import control, ideal_sliding, robots, scenarios, theory
-from ..sim import SimulationResult, simulate
+from ..sim import Bounds, SimulationResult
+from ..simulation import simulate
 from . import claims, fair, readings
 from .reproduce_settings import ReproduceSettings
 from .robustness import Setting, run_summaries, toggles
@@ -79,7 +80,7 @@ def _sweep(st: ReproduceSettings, tick, ctrl: control.FoFxNTSM, step: float) -> 
     for m in st.sweep_magnitudes:
         tick(f"fixed-time m={m:g}")
         sc = base.replace(q0=qd0 - m, name=f"nominal, |e0| = {m:g} rad per joint")
-        res = simulate(robot, ctrl, sc, dt=step, control_dt=step, q_bound=1e3, tau_bound=1e12)
+        res = simulate(robot, ctrl, sc, dt=step, control_dt=step, bounds=Bounds(q=1e3, tau=1e12))
         ns = np.linalg.norm(res.s, axis=1)
         ne = np.linalg.norm(res.error, axis=1)
         rows.append(

@@ -17,7 +17,8 @@ from collections.abc import Callable
 import numpy as np
 
 from .. import control, metrics, robots
-from ..sim import SimulationDiverged, SimulationResult, simulate
+from ..sim import SimulationDiverged, SimulationResult
+from ..simulation import simulate
 from .readings import INITIAL, reading_scenario
 
 __all__ = ["BASE", "Setting", "apply_controller", "run_summaries", "setting_scenario", "toggles"]

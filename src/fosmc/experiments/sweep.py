@@ -89,7 +89,8 @@ import numpy as np
 
 from .. import control, metrics
 from .._io import atomic_save_path, atomic_write_text, folder_lock
-from ..sim import SimulationDiverged, simulate
+from ..sim import Bounds, Drive, SimulationDiverged
+from ..simulation import simulate
 from .checks import ConfigError, check_gains, describe, is_real, read_toml
 from .config import METRICS, PLAN_BYTES_PER_RUN, Sweep, validate
 from .config_toml import from_config, from_dict, load_sweep
@@ -203,8 +204,8 @@ def run_one(sw: Sweep, spec: RunSpec, traces: Path | None = None) -> dict:
         row |= {"disturbance_scale": run.disturbance_scale,
                 "uncertainty_scale": run.uncertainty_scale}  # fmt: skip
         res = simulate(run.plant, ctrl, run.scenario, dt=sw.dt, control_dt=sw.control_dt,
-                       nominal=run.nominal, q_bound=sw.q_bound,
-                       seed=spec.seed % (2**31))  # fmt: skip
+                       nominal=run.nominal, drive=Drive(seed=spec.seed % (2**31)),
+                       bounds=Bounds(q=sw.q_bound))  # fmt: skip
         row |= _metrics(sw, res)
         row["status"], row["message"] = "ok", ""
     except SimulationDiverged as exc:

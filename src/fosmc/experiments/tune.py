@@ -41,7 +41,8 @@ import numpy as np
 
 from .. import control, metrics
 from .._io import atomic_savefig, atomic_write_text, folder_lock
-from ..sim import SimulationDiverged, simulate
+from ..sim import Bounds, SimulationDiverged
+from ..simulation import simulate
 from .checks import ConfigError, read_toml
 from .config import Sweep
 from .executors import (
@@ -86,7 +87,7 @@ def objective_value(sw: Sweep, gains: dict, weights: dict) -> float:
     run = nominal_setup(sw)
     try:
         res = simulate(run.plant, ctrl, run.scenario, dt=sw.dt, control_dt=sw.control_dt,
-                       nominal=run.nominal, q_bound=sw.q_bound)  # fmt: skip
+                       nominal=run.nominal, bounds=Bounds(q=sw.q_bound))  # fmt: skip
     except SimulationDiverged:
         return math.inf
     j = weights["rms"] * float(np.mean(metrics.rms(res)))

@@ -6,7 +6,7 @@ MuJoCo's inertia matrix is ``mj_fullM`` of its composite-rigid-body ``M``
 Newton–Euler) minus ``qfrc_passive`` (the joint damping, -B q̇). fosmc's are
 :meth:`~fosmc.robots.Manipulator.mass_matrix` and h = C q̇ + G + B q̇
 (:meth:`~fosmc.robots.Manipulator.inverse_dynamics` at q̈ = 0, without the
-Coulomb term, which MuJoCo does not have: :func:`fosmc.mujoco.simulate` adds
+Coulomb term, which MuJoCo does not have: :func:`fosmc.simulate` (engine="mujoco") adds
 it). The two are independent implementations (MuJoCo's C, fosmc's compiled
 RNEA/CRBA or DH recursion), and for a URDF file also independent readings of
 it (MuJoCo's parser against Pinocchio's).

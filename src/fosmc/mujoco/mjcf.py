@@ -16,7 +16,7 @@ Friction. Viscous friction B maps to the joint's ``damping``, which MuJoCo's
 RK4 integrates explicitly as ``qfrc_passive = -B q̇``, the term fosmc adds to h.
 Coulomb friction T_c sign(q̇) has no MJCF counterpart: MuJoCo's
 ``frictionloss`` is a soft constraint, not this law, and is written as 0;
-:func:`fosmc.mujoco.simulate` applies T_c sign(q̇) itself, at every RK4 stage.
+:func:`fosmc.simulate` (engine="mujoco") applies T_c sign(q̇) itself, at every RK4 stage.
 
 Regularisation. MuJoCo refuses a moving body whose mass or principal moments
 are below ``mjMINVAL``, or whose principal moments I1 <= I2 <= I3 break the
@@ -255,7 +255,7 @@ def to_mjcf(robot: Manipulator, *, dt: float = 1e-4, model_name: str | None = No
     robot : URDFRobot or DHRobot
         The arm; its parameters must be finite (checked by the robot).
     dt : float, default 1e-4
-        The ``timestep`` written in ``<option>``, s (:func:`fosmc.mujoco.simulate`
+        The ``timestep`` written in ``<option>``, s (:func:`fosmc.simulate` (engine="mujoco")
         sets its own).
     model_name : str, optional
         The ``<mujoco model=...>`` name; default the robot's name.
@@ -309,7 +309,7 @@ def to_mjcf(robot: Manipulator, *, dt: float = 1e-4, model_name: str | None = No
         f"<mujoco model={quoteattr(title)}>",
         "  <!-- written by fosmc.mujoco.to_mjcf. Regularised bodies: "
         + note.replace("--", "- -") + ". Coulomb friction (fosmc's T_c sign(qd)) is not in "
-        "this file: fosmc.mujoco.simulate applies it. -->",
+        "this file: fosmc.simulate (engine mujoco) applies it. -->",
         '  <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>',
         f'  <option timestep="{_f(dt)}" integrator="RK4" gravity="{_f(robot.gravity_vector)}">',
         '    <flag contact="disable" constraint="disable" actuation="disable" '

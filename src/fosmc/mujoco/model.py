@@ -50,7 +50,7 @@ class Plant:
         Its own copy, with :func:`configure` applied.
     robot : URDFRobot
         The fosmc model of what ``model`` simulates (joints in MuJoCo's order);
-        its Coulomb friction is applied by :func:`fosmc.mujoco.simulate`.
+        its Coulomb friction is applied by :func:`fosmc.simulate` (engine="mujoco").
     source : str
         What it was built from: ``"robot"``, ``"MjModel"``, ``"MJCF"`` or ``"URDF"``.
     changes : tuple of BodyChange

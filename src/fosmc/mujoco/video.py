@@ -69,7 +69,7 @@ def render(model: object, result: SimulationResult, path: str | Path, *, fps: fl
         ``result``. A model with no geometry (a URDF read without its meshes) is
         drawn as the capsules of :func:`~fosmc.mujoco.to_mjcf`.
     result : SimulationResult
-        A run of :func:`fosmc.mujoco.simulate` or of :func:`fosmc.simulate`.
+        A run of :func:`fosmc.simulate` (engine="mujoco") or of :func:`fosmc.simulate`.
     path : str or Path
         The video: ``.gif`` or ``.mp4`` (see the module docstring).
     fps : float, default 25

@@ -9,7 +9,7 @@ from __future__ import annotations
 import inspect
 
 from . import _template
-from .tick import Layout
+from .tick import META, Layout
 
 _WRAP = {"fwd": "inlined", "law": "inlined", "nominal": "inlined",
          "mass_bias": "own_nrt", "ref": "own_nrt", "ext": "own_nrt"}  # fmt: skip
@@ -48,9 +48,10 @@ def step_source(layout: Layout, cached: bool) -> list[str]:
     consts = [f"c{i}" for i in range(layout.n_const)]
     states = [f"s{i}" for i in range(layout.n_state)]
     args = ["nominal", "gains", *consts, *states, "adapt", "Mn", "hn", "tau", "s", "scratch",
-            "q", "qd", "qr", "qdr", "qddr"]  # fmt: skip
-    dims = [1, 1, *layout.ndims, 1, 2, 1, 1, 1, 2, 1, 1, 1, 1, 1]
-    sig = f"int64({', '.join(_array(d) for d in dims)})"
+            "meta", "q", "qd", "qr", "qdr", "qddr"]  # fmt: skip
+    dims = [1, 1, *layout.ndims, 1, 2, 1, 1, 1, 2]
+    types = [_array(d) for d in dims] + ["int64[::1]"] + [_array(1)] * 5
+    sig = f"int64({', '.join(types)})"
     tup = lambda xs: "(" + "".join(f"{x}, " for x in xs).rstrip() + ")"  # noqa: E731
     if layout.gains is None:
         g = "gains"
@@ -60,12 +61,52 @@ def step_source(layout: Layout, cached: bool) -> list[str]:
         "", "",
         f"def step({', '.join(args)}):",
         f"    st = TickState(nominal, {g}, LawOps({tup(consts)}, {tup(states)}), adapt, Mn, hn,",
-        "                   tau, s, scratch)",
+        "                   tau, s, scratch, meta)",
         "    return tick(st, q, qd, qr, qdr, qddr)  # called, not inlined: one compile of the law",
         "",
         "",
         f"step = njit('{sig}', cache={cached}, fastmath=FASTMATH, _nrt=False)(step)",
     ]  # fmt: skip
+
+
+def state_check_source(layout: Layout) -> list[str]:
+    """``_state_ok(st)``: whether every array of a TickState has the shape of ``layout``.
+
+    The joints and the nominal model's parameters are compared with the
+    numbers the tick is compiled for; the adaptive estimates, an array of
+    gains and each dimension of the law's arrays with the state's record
+    ``st.meta`` (:func:`fosmc.sim.tick.tick_state`). One integer comparison
+    per dimension, unrolled; the arrays are never read.
+
+    Parameters
+    ----------
+    layout : Layout
+        The controller's data, the number of joints and of model parameters.
+
+    Returns
+    -------
+    list of str
+        The lines of the function and its binding (inlined into the tick).
+    """
+    n, head = layout.n_dof, META
+    conds = [f"st.meta.shape[0] != {head + sum(layout.ndims)}",
+             f"st.nominal.shape[0] != {layout.n_params}",
+             *(f"st.{v}.shape[0] != {n}" for v in ("hn", "tau", "s")),
+             f"st.Mn.shape[0] != {n}", f"st.Mn.shape[1] != {n}",
+             "st.scratch.shape[0] != 5", f"st.scratch.shape[1] != {n}",
+             "st.adapt.shape[0] != st.meta[1]"]  # fmt: skip
+    if layout.gains is None:
+        conds.append("st.gains.shape[0] != st.meta[2]")
+    k = head
+    for i, ndim in enumerate(layout.ndims):
+        part, j = ("const", i) if i < layout.n_const else ("state", i - layout.n_const)
+        for d in range(ndim):
+            conds.append(f"st.ops.{part}[{j}].shape[{d}] != st.meta[{k}]")
+            k += 1
+    lines = ["", "", "def _state_ok(st):"]
+    for c in conds:
+        lines += [f"    if {c}:", "        return False"]
+    return [*lines, "    return True", "", "", "_state_ok = njit(inline='always')(_state_ok)"]
 
 
 def source(kernels: dict, cached: bool, layout: Layout | None = None) -> str:
@@ -88,7 +129,8 @@ def source(kernels: dict, cached: bool, layout: Layout | None = None) -> str:
     """
     entry, templates = KINDS[frozenset(kernels)]
     funcs = [getattr(_template, name) for name, _ in templates]
-    bound = {"_accel", "_tick", *(f"_{r}" for r in _template.ROLES)} | {n for n, _ in templates}
+    bound = {"_accel", "_tick", "_state_ok", *(f"_{r}" for r in _template.ROLES)}
+    bound |= {n for n, _ in templates}
     names = sorted(
         n for n in set().union(*(f.__code__.co_names for f in funcs))
         if n in vars(_template) and n not in bound
@@ -107,10 +149,12 @@ def source(kernels: dict, cached: bool, layout: Layout | None = None) -> str:
     for role in _template.ROLES:
         if role in kernels:
             lines.append(f"_{role} = {_WRAP[role]}(_k_{role})")
+    if layout is not None:
+        lines += state_check_source(layout)
     for f, (_, binding) in zip(funcs, templates, strict=True):
         lines += ["", "", inspect.getsource(f), binding.format(cached=cached)]
     if layout is not None:
-        lines += ["from fosmc.control.base import LawOps",
+        lines += ["from fosmc.law import LawOps",
                   "from fosmc.sim._template import TickState",
                   "from fosmc.fractional.compiled import FASTMATH",
                   ]  # fmt: skip

@@ -198,9 +198,11 @@ class RunSetup:
     reference : Scenario
         The scenario whose reference is q_d (differs from ``scenario`` with a blended start).
     kwargs : dict
-        The other arguments of :func:`fosmc.simulate`.
+        The other arguments of :func:`fosmc.simulate` (``dt``, ``control_dt``, ``drive``).
     payload : float
         The payload drawn, kg.
+    tau_max : ndarray or None
+        The torque limits of the drive, N m; None if it does not saturate.
     """
 
     plant: robots.Puma560
@@ -209,6 +211,7 @@ class RunSetup:
     reference: scenarios.Scenario
     kwargs: dict
     payload: float
+    tau_max: np.ndarray | None
 
 
 def setup(cond: Condition, case: int, horizon: float, dt: float, seed: int) -> RunSetup:
@@ -248,15 +251,15 @@ def setup(cond: Condition, case: int, horizon: float, dt: float, seed: int) -> R
     if cond.blended:
         q_meas = res * np.round(sc.q0 / res) if cond.encoder else sc.q0
         sc = blended_scenario(sc, q_meas)
-    kw: dict = {"dt": dt, "control_dt": cond.control_dt, "seed": noise_seed}
-    if cond.tau_fraction is not None:
-        kw["tau_max"] = cond.tau_fraction * TORQUE_LIMITS
+    drive: dict = {"seed": noise_seed, "delay": cond.delay}
+    tau_max = None if cond.tau_fraction is None else cond.tau_fraction * TORQUE_LIMITS
+    if tau_max is not None:
+        drive["tau_max"] = tau_max
     if cond.noise:
-        kw["noise"] = (cond.noise, 0.0)
+        drive["noise"] = (cond.noise, 0.0)
     if cond.encoder:
-        kw["sensor"] = sim.Sensor(resolution=res, velocity="difference", cutoff=cond.cutoff)
-    if cond.delay:
-        kw["delay"] = cond.delay
+        drive["sensor"] = sim.Sensor(resolution=res, velocity="difference", cutoff=cond.cutoff)
     if not math.isclose(cond.control_dt / dt, round(cond.control_dt / dt)):
         raise ValueError(f"control_dt {cond.control_dt:g} s is not a multiple of dt {dt:g} s")
-    return RunSetup(plant, nominal, sc, ref, kw, mass)
+    kw = {"dt": dt, "control_dt": cond.control_dt, "drive": sim.Drive(**drive)}
+    return RunSetup(plant, nominal, sc, ref, kw, mass, tau_max)

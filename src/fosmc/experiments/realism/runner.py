@@ -26,8 +26,9 @@ import numpy as np
 
 from ... import metrics
 from ..._io import atomic_save_path, atomic_write_text
-from ...sim import SimulationDiverged, simulate
+from ...sim import SimulationDiverged
 from ...sim.platform import compile_platform
+from ...simulation import simulate
 from ..executors import map_tasks
 from ..runfiles import run_file, scan_runs, warn_problems
 from . import conditions as cd
@@ -135,7 +136,7 @@ def _row(res: Any, setup: cd.RunSetup, t_w: float) -> dict[str, Any]:
     start = res.time < t_w
     m["rms_startup_qd"] = float(np.mean(np.sqrt(np.mean(e[start] ** 2, axis=0))))
     m["max_err_second_half"] = float(np.max(np.abs(e[res.time > res.time[-1] / 2])))
-    sat = saturation(res.tau, setup.kwargs.get("tau_max"))
+    sat = saturation(res.tau, setup.tau_max)
     m["saturated"] = [float(x) for x in sat[:-1]]
     m["saturated_any"] = float(sat[-1])
     m["saturated_seconds"] = float(sat[-1] * res.time[-1])
@@ -150,7 +151,7 @@ def _row(res: Any, setup: cd.RunSetup, t_w: float) -> dict[str, Any]:
 def _save_trace(path: Path, res: Any, setup: cd.RunSetup) -> None:
     k = max(1, res.time.size // TRACE_POINTS)
     qd_ref = setup.reference.reference_at(res.time[::k])[0]
-    lim = setup.kwargs.get("tau_max")
+    lim = setup.tau_max
     lim = np.full(res.tau.shape[1], np.inf) if lim is None else np.asarray(lim)
 
     def save(p: Path) -> None:

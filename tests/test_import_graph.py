@@ -1,19 +1,17 @@
-"""No import cycle among fosmc's modules.
+"""No import cycle among fosmc's modules, of any kind, and layers that only point down.
 
 Every module of fosmc is imported in a fresh interpreter (so that a cycle which
 happens to work in one import order, and fails in another, shows), and the
 graph of the import statements between fosmc's modules, read from each
-module's source, must have no cycle.
+module's source, must have no cycle. The graph holds *every* import statement:
+at module level, inside ``if``/``try`` and class bodies, inside functions (a
+lazy import is a dependency all the same: it only hides a circle until the
+function runs), and under ``if TYPE_CHECKING:`` (a circle drawn for type hints
+is still a circle in the design).
 
-The graph of the whole package holds the statements that run when a module is
-imported: at module level, also inside ``if``/``try`` and class bodies, but
-not under ``if TYPE_CHECKING:``, which never runs. An
-import inside a function runs when the function is called, after every module
-is loaded, so it cannot take part in an import-time cycle; those are left out
-there. For :mod:`fosmc.robots` even those are counted: the robot modules need
-no function-local import to avoid a cycle. (The one lazy look-up that remains
-is ``fosmc.robots.kernels.__getattr__``, which serves the old names of the
-moved robot kernels through ``importlib``; see that module.)
+The units of the package (each subpackage and each root-level module) stand in
+:data:`LAYERS`, lowest first. A unit may import only units of lower layers:
+no arrow runs back up, and none runs sideways between units of one layer.
 """
 
 import ast
@@ -37,22 +35,29 @@ def _modules() -> dict[str, Path]:
 
 
 MODULES = _modules()
-_TYPE_CHECKING = ("TYPE_CHECKING", "typing.TYPE_CHECKING")
 
 
-def _statements(tree: ast.AST, in_functions: bool):
-    """The import statements of ``tree``, those in function bodies only if asked."""
-    stack = list(ast.iter_child_nodes(tree))
-    while stack:
-        node = stack.pop()
+# The units, lowest layer first: the shared internals, then the mathematics, the
+# simulator, the controllers and what stands on both, the front door, the studies,
+# and what serves them to a user.
+LAYERS: tuple[tuple[str, ...], ...] = (
+    ("_validation", "_inline", "_kernel_params", "_io", "_extras", "_progress"),
+    ("fractional", "robots", "law", "ideal_sliding"),
+    ("scenarios",),
+    ("sim",),
+    ("control", "metrics", "plots", "mujoco"),
+    ("theory", "simulation"),
+    ("experiments",),
+    ("ros2",),
+    ("cli",),
+)
+
+
+def _statements(tree: ast.AST):
+    """Every import statement of ``tree``, wherever it stands."""
+    for node in ast.walk(tree):
         if isinstance(node, (ast.Import, ast.ImportFrom)):
             yield node
-        if isinstance(node, ast.If) and ast.unparse(node.test) in _TYPE_CHECKING:
-            stack.extend(node.orelse)  # the body is for type checkers only, never run
-            continue
-        if in_functions or not isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef,
-                                                 ast.Lambda)):  # fmt: skip
-            stack.extend(ast.iter_child_nodes(node))
 
 
 def _targets(module: str, node) -> set[str]:
@@ -75,14 +80,31 @@ def _targets(module: str, node) -> set[str]:
     return out
 
 
-def _graph(in_functions: bool, prefix: str = "fosmc") -> dict[str, set[str]]:
+def _graph() -> dict[str, set[str]]:
     graph = {}
     for name, path in MODULES.items():
-        if name == prefix or name.startswith(prefix + "."):
-            tree = ast.parse(path.read_text(encoding="utf-8"))
-            targets = set().union(*(_targets(name, n) for n in _statements(tree, in_functions)))
-            graph[name] = {t for t in targets if t != name and t in MODULES}
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        targets = set().union(*(_targets(name, n) for n in _statements(tree)))
+        graph[name] = {t for t in targets if t != name and t in MODULES}
     return graph
+
+
+def _unit(module: str) -> str:
+    return module.split(".")[1] if "." in module else "fosmc"
+
+
+def _back_arrows(graph: dict[str, set[str]]) -> list[str]:
+    """Imports from a unit to one of its own layer or above, as ``a -> b`` lines."""
+    layer = {u: i for i, units in enumerate(LAYERS) for u in units}
+    out = []
+    for a, targets in sorted(graph.items()):
+        for b in sorted(targets):
+            ua, ub = _unit(a), _unit(b)
+            if ua == ub or ua == "fosmc" or (ub == "fosmc" and b == "fosmc"):
+                continue  # inside a unit; the root package's surface; its __version__
+            if layer.get(ub, 99) >= layer.get(ua, -1):
+                out.append(f"{a} -> {b}")
+    return out
 
 
 def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
@@ -119,7 +141,7 @@ def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 
 
 def test_the_graph_sees_the_robot_imports():
-    g = _graph(in_functions=True)
+    g = _graph()
     assert "fosmc.robots.kernels" in g["fosmc.robots.puma560"]
     assert "fosmc.robots._tree" in g["fosmc.robots.dh"]
     assert "fosmc.robots.puma560" not in g["fosmc.robots.kernels"]
@@ -127,12 +149,26 @@ def test_the_graph_sees_the_robot_imports():
     assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
 
 
-def test_no_import_cycle_among_fosmc_modules():
-    assert _cycles(_graph(in_functions=False)) == []
+def test_the_graph_sees_lazy_and_type_checking_imports(tmp_path):
+    code = "def f():\n    from . import b\nif TYPE_CHECKING:\n    from .c import X\n"
+    found = {n.module or n.names[0].name for n in _statements(ast.parse(code))}
+    assert found == {"b", "c"}
 
 
-def test_no_import_cycle_in_robots_even_through_function_local_imports():
-    assert _cycles(_graph(in_functions=True, prefix="fosmc.robots")) == []
+def test_no_import_cycle_among_fosmc_modules_of_any_kind():
+    assert _cycles(_graph()) == []
+
+
+def test_every_unit_is_in_a_layer():
+    units = {_unit(m) for m in MODULES} - {"fosmc"}
+    assert units <= {u for layer in LAYERS for u in layer}, units - set().union(*LAYERS)
+
+
+def test_no_arrow_runs_back_up_or_sideways():
+    assert _back_arrows(_graph()) == []
+    # an arrow back up is found when there is one
+    assert _back_arrows({"fosmc.sim.x": {"fosmc.control.y"}}) == ["fosmc.sim.x -> fosmc.control.y"]
+    assert _back_arrows({"fosmc.metrics": {"fosmc.plots"}}) == ["fosmc.metrics -> fosmc.plots"]
 
 
 def test_every_module_imports_in_a_fresh_interpreter():

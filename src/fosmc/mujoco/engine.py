@@ -4,14 +4,15 @@ Every plant step ``dt`` is one ``mj_step`` with ``mjINT_RK4``; every
 ``control_dt`` the controller's :meth:`~fosmc.control.Controller.runtime`
 ``step`` computes the torque from the state and the reference, and the torque
 is held in between (``qfrc_applied``, zero-order hold), as in
-:func:`fosmc.simulate`. The scenario's τ_f + τ_d and the plant's Coulomb
+the default engine of :func:`fosmc.simulate`; this one runs with
+``engine="mujoco"``. The scenario's τ_f + τ_d and the plant's Coulomb
 friction depend on the state: they are evaluated at every RK4 stage, at the
 stage's time and state, by MuJoCo's passive-force callback (``mjcb_passive``,
 which adds them to ``qfrc_passive``), so that MuJoCo integrates the same ODE as
 fosmc, not one with those forces held over a step (held, they would cost
 3.5e-6 rad over 5 s of the PUMA's paper case 2, against 2e-16 evaluated per stage).
 
-MuJoCo's callbacks are global to the process: :func:`simulate` installs its own
+MuJoCo's callbacks are global to the process: :func:`run` installs its own
 for the run and puts back the previous one after it, and runs one loop at a
 time (a lock), so two threads do not see each other's forces. A scenario with
 no external forces on an arm without Coulomb friction runs without a callback.
@@ -20,49 +21,23 @@ no external forces on an arm without Coulomb friction runs without a callback.
 from __future__ import annotations
 
 import copy
-import math
 import threading
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
 from numba import njit
 
-from .._validation import check_bound, check_int, check_real_array, check_type
-from ..control import Controller
 from ..robots import Manipulator
 from ..scenarios import Scenario, no_external
-from ..sim import Sensor, SimulationDiverged, SimulationResult
+from ..sim import SimulationDiverged, SimulationResult
+from ..sim.closed_loop import ClosedLoop
 from ..sim.memory import format_bytes, memory_limit
 from .model import Plant, configure, load
 
-__all__ = ["simulate"]
+__all__ = ["Loaded", "plant", "run"]
 
 _LOCK = threading.Lock()
-
-
-def _timing(dt: object, control_dt: object, horizon: float) -> tuple[float, float, int, int]:
-    """(dt, control_dt, ratio, n_steps), checked as :func:`fosmc.simulate` does."""
-    vals = []
-    for name, v in (("dt", dt), ("control_dt", control_dt)):
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-            raise TypeError(f"{name} must be a number of seconds, got {v!r}")
-        if not (math.isfinite(v) and v > 0):
-            raise ValueError(f"{name} must be finite and > 0, got {v!r}")
-        vals.append(float(v))
-    dt, control_dt = vals
-    if dt > control_dt:
-        raise ValueError(f"dt must not exceed control_dt = {control_dt:g}, got {dt:g}")
-    ratio = round(control_dt / dt)
-    if not math.isclose(ratio * dt, control_dt, rel_tol=1e-9):
-        raise ValueError(f"control_dt must be an integer multiple of dt: {control_dt:g} / "
-                         f"{dt:g} = {control_dt / dt:.6g}")  # fmt: skip
-    if dt > horizon:
-        raise ValueError(f"dt must not exceed the scenario's horizon = {horizon:g} s, got {dt:g}")
-    n_steps = round(horizon / dt)
-    if not math.isclose(n_steps * dt, horizon, rel_tol=1e-9):
-        raise ValueError(f"the scenario's horizon must be an integer multiple of dt: "
-                         f"{horizon:g} / {dt:g} = {horizon / dt:.10g}")  # fmt: skip
-    return dt, control_dt, ratio, n_steps
 
 
 _ADDERS: dict = {}  # scenario kernel -> its compiled adder (compiled once per process)
@@ -119,87 +94,86 @@ def _first_bad(Q, QD, QR, TAU, k0: int, k1: int, q_bound: float, tau_bound: floa
     return k0 + k, reason
 
 
-def simulate(
-    model: object,
-    controller: Controller,
-    scenario: Scenario,
-    *,
-    dt: float = 1e-4,
-    control_dt: float = 1e-3,
-    nominal: Manipulator | None = None,
-    tau_max: float | np.ndarray = np.inf,
-    q_bound: float = 10.0,
-    tau_bound: float = 1e6,
-    delay: int = 0,
-) -> SimulationResult:
-    """Simulate the closed loop in MuJoCo (see the module docstring).
+class Loaded(NamedTuple):
+    """A MuJoCo plant ready for a run.
+
+    Attributes
+    ----------
+    plant : Plant
+        The plant, as :func:`fosmc.mujoco.load` gives it.
+    model : mujoco.MjModel
+        Its model, configured for the run's step (a copy if a Plant was given).
+    name : str
+        What the plant is called in the result's settings.
+    """
+
+    plant: Plant
+    model: mujoco.MjModel
+    name: str
+
+
+def plant(model: object, dt: float) -> tuple[Loaded, int, Manipulator]:
+    """The plant this engine integrates, loaded and configured for the step ``dt``.
 
     Parameters
     ----------
     model : fosmc robot, mujoco.MjModel, path or Plant
-        The plant: anything :func:`fosmc.mujoco.load` takes, or its result.
-    controller : Controller
-        Gains and law, e.g. ``control.AFoFxNTSM.paper()``.
-    scenario : Scenario
-        Reference, τ_f + τ_d, initial state and horizon (an integer multiple of ``dt``).
-    dt : float, default 1e-4
-        MuJoCo's step, s, > 0.
-    control_dt : float, default 1e-3
-        Control period, s; an integer multiple of ``dt``.
-    nominal : Manipulator, optional
-        The controller's model; default the fosmc robot given as ``model``, else
-        the fosmc model of the MuJoCo model (:attr:`Plant.robot`).
-    tau_max : float or array of shape (n,), default inf
-        Actuator saturation, N m, > 0.
-    q_bound, tau_bound : float
-        Divergence thresholds on |q - q_d| (rad) and |τ| (N m), > 0; ``inf`` for none.
-    delay : {0, 1}, default 0
-        Computation delay in control periods, as in :func:`fosmc.simulate`.
+        Anything :func:`fosmc.mujoco.load` takes, or its result.
+    dt : float
+        MuJoCo's step, s.
+
+    Returns
+    -------
+    plant, n_dof, nominal : Loaded, int, Manipulator
+        The loaded plant, its number of joints (MuJoCo's order), and the
+        default nominal model: the fosmc robot given as ``model``, else the
+        fosmc model of the MuJoCo model (:attr:`Plant.robot`).
+    """
+    p = model if isinstance(model, Plant) else load(model, dt=dt)
+    m = copy.deepcopy(p.model) if isinstance(model, Plant) else p.model
+    configure(m, dt)
+    nominal = model if isinstance(model, Manipulator) else p.robot
+    name = type(model).__name__ if isinstance(model, Manipulator) else p.source
+    return Loaded(p, m, name), m.nv, nominal
+
+
+def run(loop: ClosedLoop) -> SimulationResult:
+    """Run one checked closed loop in MuJoCo (see the module docstring).
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        The run, its plant loaded by :func:`plant`. The measurement is exact:
+        the drive may saturate and delay, but not quantize or add noise.
 
     Returns
     -------
     SimulationResult
-        As :func:`fosmc.simulate`'s, with joints in MuJoCo's order;
+        As the default engine's, with joints in MuJoCo's order;
         ``settings["engine"]`` is ``"mujoco"`` and ``settings["mujoco"]`` holds
-        MuJoCo's version, the model's source and any regularisation. The
-        measurement is exact (``noise`` (0, 0), the default ``sensor``).
+        MuJoCo's version, the model's source and any regularisation.
 
     Raises
     ------
-    TypeError
-        If an argument has the wrong type.
     ValueError
-        If a step, the horizon or an option is out of range, the numbers of
-        joints disagree, or the model has what fosmc cannot describe.
+        If the drive asks for a sensor or noise, or the arrays would need more
+        than half of the physical memory.
     SimulationDiverged
         If the state or the torque becomes non-finite or leaves the bounds.
     """
-    check_type("controller", controller, Controller, "a fosmc.control.Controller")
-    check_type("scenario", scenario, Scenario, "a fosmc.scenarios.Scenario")
-    if nominal is not None:
-        check_type("nominal", nominal, Manipulator, "a fosmc.robots.Manipulator or None")
-    scenario.check()
-    horizon = float(scenario.horizon)
-    dt, control_dt, ratio, n_steps = _timing(dt, control_dt, horizon)
-    plant = model if isinstance(model, Plant) else load(model, dt=dt)
-    m = copy.deepcopy(plant.model) if isinstance(model, Plant) else plant.model
-    configure(m, dt)
-    n = m.nv
-    if scenario.n_dof != n:
-        raise ValueError(f"scenario has {scenario.n_dof} joints, the MuJoCo model has {n}")
-    if nominal is None:
-        nominal = model if isinstance(model, Manipulator) else plant.robot
-    if nominal.n_dof != n:
-        raise ValueError(f"nominal model has {nominal.n_dof} joints, the MuJoCo model has {n}")
-    tau_arr = check_real_array("tau_max", tau_max)
-    if tau_arr.shape not in ((), (n,)):
-        raise ValueError(f"tau_max must be a number or have shape ({n},), got shape "
-                         f"{tau_arr.shape}")  # fmt: skip
-    if not np.all(tau_arr > 0):
-        raise ValueError(f"tau_max must lie in (0, inf] (inf for no saturation), got {tau_max!r}")
-    tmax = np.broadcast_to(tau_arr, (n,)).astype(float)
-    q_bound, tau_bound = check_bound("q_bound", q_bound), check_bound("tau_bound", tau_bound)
-    delay = check_int("delay", delay, 0, 1)
+    drive = loop.drive
+    if drive.sensor is not None and drive.sensor != type(drive.sensor)():
+        raise ValueError(
+            "engine 'mujoco' measures q and q̇ exactly: drive.sensor must be None "
+            "(use the default engine for an encoder or a differenced velocity)"
+        )
+    if np.any(loop.noise != 0):
+        raise ValueError("engine 'mujoco' measures q and q̇ exactly: drive.noise must be (0, 0)")
+    loaded, scenario, controller, n = loop.plant, loop.scenario, loop.controller, loop.n_dof
+    plant, m = loaded.plant, loaded.model
+    dt, control_dt, ratio, n_steps = loop.dt, loop.control_dt, loop.ratio, loop.n_steps
+    horizon, nominal, tmax, delay = loop.horizon, loop.nominal, loop.tau_max, drive.delay
+    q_bound, tau_bound = loop.bounds.q, loop.bounds.tau
     N = n_steps + 1
     limit, source = memory_limit()
     if N * (6 * n + 1) * 8 > limit:
@@ -256,21 +230,9 @@ def simulate(
     if bad is not None:
         k, reason = bad
         raise SimulationDiverged(reason, k * dt, Q[k], QD[k], TAU[k])
-    settings = {
-        "controller": controller.name,
-        "gains": controller.gains_dict(),
-        "scenario": scenario.name,
-        "robot": type(model).__name__ if isinstance(model, Manipulator) else plant.source,
-        "dt": dt,
-        "control_dt": control_dt,
-        "horizon": scenario.horizon,
-        "tau_max": tmax.tolist(),
-        "noise": [0.0, 0.0],
-        "seed": 0,
-        "sensor": Sensor().as_dict(),
-        "delay": delay,
+    settings = loop.settings(loaded.name, {
         "engine": "mujoco",
         "mujoco": {"version": mujoco.__version__, "source": plant.source,
                    "integrator": "RK4", "regularised": [str(c) for c in plant.changes]},
-    }  # fmt: skip
+    })  # fmt: skip
     return SimulationResult(T, Q, QD, QR, TAU, S, A, settings)
