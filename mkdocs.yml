@@ -98,6 +98,7 @@ nav:
       - The controller in your own loop: runtime.md
       - Speed and the loop cache: speed.md
       - MuJoCo: mujoco.md
+      - On ROS 2: ros2.md
   - Architecture: architecture.md
   - API reference:
       - api/index.md
@@ -116,3 +117,4 @@ nav:
       - fosmc.experiments.realism: api/realism.md
       - fosmc.cli: api/cli.md
       - fosmc.mujoco: api/mujoco.md
+      - fosmc.ros2: api/ros2.md

@@ -15,7 +15,7 @@ from fosmc.ros2 import (
     is_localhost,
     localhost_environment,
 )
-from fosmc.sim import Sensor
+from fosmc.sim import Drive, Sensor
 
 NAMES = ["a", "b", "c"]
 
@@ -127,8 +127,8 @@ def test_the_nodes_loop_is_the_simulator(sensor, noise, tau_max):
     """PlantModel + ControlLoop = fosmc.simulate, with the same sensor, noise and limits."""
     robot, ctrl, sc = robots.Puma560(), control.AFoFxNTSM.paper(), scenarios.paper_case(2, 0.1)
     Q, cl = _loop(robot, ctrl, sc, sensor, noise, tau_max)
-    ref = fosmc.simulate(robot, ctrl, sc, dt=1e-4, control_dt=1e-3, sensor=sensor, noise=noise,
-                         seed=3, tau_max=tau_max)  # fmt: skip
+    drive = Drive(tau_max=tau_max, sensor=sensor, noise=noise, seed=3)
+    ref = fosmc.simulate(robot, ctrl, sc, dt=1e-4, control_dt=1e-3, drive=drive)
     assert np.max(np.abs(Q - ref.q[::10])) <= 1e-12
     assert np.ptp(ref.q) > 0.1
     res = cl.record.result(cl.settings())

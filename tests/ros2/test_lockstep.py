@@ -33,7 +33,7 @@ def test_lockstep_over_dds_is_simulate(nodes, tmp_path, robot, ctrl, scenario, h
     sc = load_scenario(scenario, arm, horizon)
     tau_max = np.inf if limit is None else limit
     ref = fosmc.simulate(arm, control.get(ctrl).paper(), sc, dt=1e-4, control_dt=1e-3,
-                         tau_max=tau_max)  # fmt: skip
+                         drive=fosmc.sim.Drive(tau_max=tau_max))  # fmt: skip
     plant = np.load(prec)
     n_ticks = round(horizon / 1e-3)
     assert plant["q"].shape == (n_ticks + 1, arm.n_dof)  # every period, none lost

@@ -10,8 +10,8 @@
   :func:`run_demo` (``fosmc ros2 demo``) runs them and records the run.
 
 Importing this package does not import rclpy: the nodes do, when made, and raise
-:class:`~fosmc.experiments.executors.MissingExtraError` naming the extra if it is
-not installed. :func:`localhost_environment` keeps DDS on this host.
+:class:`~fosmc.MissingExtraError` naming the extra if it is not installed.
+:func:`localhost_environment` keeps DDS on this host.
 """
 
 from ._ros import init_context

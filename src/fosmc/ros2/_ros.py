@@ -8,11 +8,9 @@ import warnings
 
 
 def _require():
-    """fosmc's ``require`` (it may live in ``fosmc.experiments.runs`` or ``.executors``)."""
-    try:
-        from ..experiments.runs import require
-    except ImportError:
-        from ..experiments.executors import require
+    """fosmc's ``require`` (:mod:`fosmc._extras`)."""
+    from .._extras import require
+
     return require
 
 

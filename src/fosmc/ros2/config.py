@@ -57,7 +57,7 @@ def load_controller(name: str = "", gains: str = ""):
     from .. import control
 
     if gains:
-        from ..experiments.tune import gains_from_toml
+        from ..experiments.tune.config import gains_from_toml
 
         file_name, values = gains_from_toml(gains)
         if name and name != file_name:
