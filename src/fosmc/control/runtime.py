@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import check_positive, check_type
+from .._validation import check_int, check_positive, check_real_array, check_type
 from ..law import check_controller, lowered
 from ..robots.base import Manipulator
 from ..sim import cache
@@ -35,6 +35,7 @@ from ..sim.tick import Layout
 __all__ = ["Runtime", "Snapshot"]
 
 _NAMES = ("q", "qd", "q_ref", "qd_ref", "qdd_ref", "applied")
+_ND = np.ndarray
 
 
 @dataclasses.dataclass(frozen=True)
@@ -51,6 +52,9 @@ class Snapshot:
         The last command (the default applied torque of the next step) and sliding variable.
     ticks : int
         Steps taken since :meth:`Runtime.reset`.
+    of : str
+        The runtime it was taken from (controller, gains, robot, periods):
+        :meth:`Runtime.restore` refuses a snapshot of another.
     """
 
     state: tuple
@@ -58,6 +62,7 @@ class Snapshot:
     tau: np.ndarray
     s: np.ndarray
     ticks: int
+    of: str = ""
 
 
 class Runtime:
@@ -106,30 +111,35 @@ class Runtime:
         self.horizon = check_positive("horizon", horizon)
         if math.isinf(self.control_dt) or math.isinf(self.horizon):
             raise ValueError("control_dt and horizon must be finite")
+        if self.horizon < self.control_dt:
+            raise ValueError(f"horizon must be at least one control period, control_dt = "
+                             f"{self.control_dt:g} s, got {self.horizon:g} s")  # fmt: skip
         n = robot.n_dof
         model = (robot if nominal is None else nominal).kernel()
         ck = lowered(controller, n, self.control_dt, self.horizon)
         self.controller, self.n_dof = controller, n
         self._initial = (tuple(a.copy() for a in ck.ops.state), ck.adapt.copy())
-        self._st = tpl.TickState(
-            np.ascontiguousarray(model.params, dtype=float), ck.gains, ck.ops, ck.adapt,
-            np.zeros((n, n)), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros((5, n)),
-        )  # fmt: skip
+        params = np.ascontiguousarray(model.params, dtype=float)
+        self._st = tpl.tick_state(params, ck.gains, ck.ops, ck.adapt, n)
         gains = ck.gains
         if isinstance(gains, tuple):
             gains_cls, flat_gains = type(gains), np.array(gains, dtype=float)
         else:  # a user's law with a 1-D array of gains
             gains_cls, flat_gains = None, np.ascontiguousarray(gains, dtype=float)
         ops = ck.ops
-        layout = Layout(gains_cls, len(ops.const), len(ops.state),
-                        tuple(a.ndim for a in (*ops.const, *ops.state)))  # fmt: skip
+        ndims = tuple(a.ndim for a in (*ops.const, *ops.state))
+        layout = Layout(gains_cls, len(ops.const), len(ops.state), ndims, n, params.shape[0])
         self._tick, self._step = cache.tick_for(ck.law, model.mass_bias, layout)
         st = self._st
         self._args = (st.nominal, flat_gains, *(np.ascontiguousarray(a) for a in ops.const),
-                      *ops.state, st.adapt, st.Mn, st.hn, st.tau, st.s, st.scratch)  # fmt: skip
-        self._ticks = 0
+                      *ops.state, st.adapt, st.Mn, st.hn, st.tau, st.s, st.scratch,
+                      st.meta)  # fmt: skip
         self._shape = (n,)
         self._warned = False
+        self._of = (f"{type(controller).__name__}({controller.gains_dict()!r}) on "
+                    f"{type(robot).__name__} ({n} joints), control_dt {self.control_dt!r} s, "
+                    f"horizon {self.horizon!r} s, shapes "
+                    f"{[a.shape for a in (*ops.state, ck.adapt)]}")  # fmt: skip
 
     # --- the compiled interface ----------------------------------------------------------
     @property
@@ -139,7 +149,11 @@ class Runtime:
         It returns a status (0 if all is well; see
         :func:`fosmc.sim._template.checked_tick`) and leaves the command in
         ``state.tau``, where, on entry, it reads the torque applied over the last
-        period. ``state`` is :attr:`state`.
+        period. ``state`` is :attr:`state`; each successful call counts in
+        :attr:`ticks`. A state of other shapes (another runtime's, or one built
+        by hand) is refused with status ``BAD_STATE`` (40) and left untouched:
+        the kernel checks every array's shape at each call
+        (:mod:`fosmc.sim.tick`), so it never reads or writes past an array's end.
         """
         return self._tick
 
@@ -150,13 +164,17 @@ class Runtime:
 
     # --- the Python interface ------------------------------------------------------------
     def reset(self) -> None:
-        """Start over: the law's state and estimates as lowered, zero torque, no steps."""
+        """Start over: the law's state and estimates as lowered, zero torque, no steps.
+
+        The warning of a run past the horizon is given again for the new run.
+        """
         for a, a0 in zip(self._st.ops.state, self._initial[0], strict=True):
             a[...] = a0
         self._st.adapt[...] = self._initial[1]
         self._st.tau[...] = 0.0
         self._st.s[...] = 0.0
-        self._ticks = 0
+        self._st.meta[0] = 0
+        self._warned = False
 
     def step(self, q, qd, q_ref, qd_ref, qdd_ref, *, applied=None, out=None) -> np.ndarray:
         """One control period: the torque for the measured state and the reference.
@@ -181,32 +199,45 @@ class Runtime:
 
         Raises
         ------
+        TypeError
+            If an input is not an array of real numbers (booleans, complex
+            numbers, strings and masked arrays are refused).
         ValueError
-            If an input has the wrong length or a non-finite entry (nothing is
-            changed then), or the law's command is not finite.
+            If an input has the wrong length or a non-finite entry, or ``out``
+            is not a writable float64 array of shape (n,): nothing is changed
+            then. Or the law's command is not finite (the law has advanced).
         """
         st = self._st
         if out is not None and not (type(out) is np.ndarray and out.dtype.char == "d"
-                                    and out.shape == self._shape):  # fmt: skip
-            raise ValueError(f"out must be a float64 array of shape ({self.n_dof},)")
+                                    and out.shape == self._shape
+                                    and out.flags.writeable):  # fmt: skip
+            raise ValueError(f"out must be a float64 array of shape ({self.n_dof},), writable")
         if applied is not None:
             a = _vector(applied, 5)
             if a.shape[0] != self.n_dof:
                 raise ValueError(f"applied must have shape ({self.n_dof},), got {a.shape}")
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"applied must be finite, got {a!r}")
             keep = st.tau.copy()
             st.tau[...] = a
         args = (q, qd, q_ref, qd_ref, qdd_ref)
         try:  # the fast path: float64 contiguous vectors, as a real-time loop passes them
+            if not type(q) is type(qd) is type(q_ref) is type(qd_ref) is type(qdd_ref) is _ND:
+                raise TypeError  # lists, or subclasses numba would take (a masked array)
             status = self._step(*self._args, *args)
         except TypeError:  # anything else: converted, or refused with a clear message
-            args = tuple(_vector(v, i) for i, v in enumerate(args))
+            try:
+                args = tuple(_vector(v, i) for i, v in enumerate(args))
+            except BaseException:
+                if applied is not None:  # refused: the state as it was
+                    st.tau[...] = keep
+                raise
             status = self._step(*self._args, *args)
         if status != tpl.OK:
             if applied is not None and status < tpl.BAD_COMMAND:
                 st.tau[...] = keep
             raise self._error(status, args, applied)
-        self._ticks += 1
-        if not self._warned and self._ticks * self.control_dt > self.horizon * (1 + 1e-9):
+        if not self._warned and self.ticks * self.control_dt > self.horizon * (1 + 1e-9):
             self._warned = True
             warnings.warn(f"the run has gone past its horizon of {self.horizon:g} s, over "
                           "which the fractional operators were fitted; make a runtime with a "
@@ -220,8 +251,10 @@ class Runtime:
         n = self.n_dof
         if status == tpl.BAD_COMMAND:
             return ValueError(f"{self.controller.name}'s command is not finite at step "
-                              f"{self._ticks} (the law's state has advanced; reset() or "
+                              f"{self.ticks} (the law's state has advanced; reset() or "
                               "restore() a snapshot)")  # fmt: skip
+        if status == tpl.BAD_STATE:  # pragma: no cover - the runtime's own arrays
+            return ValueError("the runtime's state arrays have been replaced or resized")
         k = status % 10
         value = args[k] if k < 5 else applied
         if status >= tpl.BAD_VALUE:
@@ -240,33 +273,56 @@ class Runtime:
         """
         st = self._st
         return Snapshot(tuple(a.copy() for a in st.ops.state), st.adapt.copy(), st.tau.copy(),
-                        st.s.copy(), self._ticks)  # fmt: skip
+                        st.s.copy(), self.ticks, self._of)  # fmt: skip
 
     def restore(self, snap: Snapshot) -> None:
         """Go back to a :meth:`snapshot` of this runtime.
 
+        Everything is checked before anything is changed: a refused snapshot
+        leaves the runtime as it was.
+
         Parameters
         ----------
         snap : Snapshot
-            Taken from this runtime (or one of the same controller and robot).
+            Taken from this runtime (or one of the same controller, gains,
+            robot, control period and horizon).
+
+        Raises
+        ------
+        TypeError
+            If ``snap`` is not a Snapshot, or its ``ticks`` not an integer.
+        ValueError
+            If it is another runtime's, an array has another shape or a
+            non-finite entry, or ``ticks`` is negative.
         """
         check_type("snap", snap, Snapshot, "a fosmc.control.runtime.Snapshot")
         st = self._st
-        shapes = [a.shape for a in st.ops.state]
-        if [a.shape for a in snap.state] != shapes or snap.adapt.shape != st.adapt.shape:
+        if snap.of != self._of:
+            raise ValueError(f"the snapshot is of another controller or robot: taken from "
+                             f"{snap.of or 'an unknown runtime'}, this is {self._of}")  # fmt: skip
+        ticks = check_int("snap.ticks", snap.ticks, 0)
+        if not isinstance(snap.state, tuple) or len(snap.state) != len(st.ops.state):
             raise ValueError("the snapshot is of another controller or robot (its state has "
-                             "other shapes)")  # fmt: skip
-        for a, b in zip(st.ops.state, snap.state, strict=True):
+                             "other arrays)")  # fmt: skip
+        pairs = [*((f"snap.state[{i}]", a, b) for i, (a, b) in enumerate(zip(
+                 st.ops.state, snap.state, strict=True))), ("snap.adapt", st.adapt, snap.adapt),
+                 ("snap.tau", st.tau, snap.tau), ("snap.s", st.s, snap.s)]  # fmt: skip
+        for name, a, b in pairs:
+            b = check_real_array(name, b)
+            if b.shape != a.shape:
+                raise ValueError(f"the snapshot is of another controller or robot ({name} has "
+                                 f"shape {b.shape}, this runtime's {a.shape})")  # fmt: skip
+            if not np.all(np.isfinite(b)):
+                raise ValueError(f"{name} must be finite: the snapshot is damaged")
+        for _, a, b in pairs:
             a[...] = b
-        st.adapt[...] = snap.adapt
-        st.tau[...] = snap.tau
-        st.s[...] = snap.s
-        self._ticks = snap.ticks
+        st.meta[0] = ticks
+        self._warned = ticks * self.control_dt > self.horizon * (1 + 1e-9)
 
     @property
     def ticks(self) -> int:
-        """Steps taken since :meth:`reset`."""
-        return self._ticks
+        """Steps taken since :meth:`reset` (in Python, or by :attr:`kernel` in a njit loop)."""
+        return int(self._st.meta[0])
 
     @property
     def adaptive(self) -> np.ndarray:
@@ -276,7 +332,7 @@ class Runtime:
     def __repr__(self) -> str:
         return (
             f"Runtime({self.controller.name}, {self.n_dof} joints, control_dt "
-            f"{self.control_dt:g} s, horizon {self.horizon:g} s, {self._ticks} steps)"
+            f"{self.control_dt:g} s, horizon {self.horizon:g} s, {self.ticks} steps)"
         )
 
 
@@ -284,13 +340,19 @@ def _vector(x, k: int) -> np.ndarray:
     """``x`` as a 1-D float64 array (as is when it already is one: the fast path)."""
     if type(x) is np.ndarray and x.dtype.char == "d" and x.ndim == 1:
         return x
+    if isinstance(x, np.ma.MaskedArray):  # np.asarray would drop the mask in silence
+        raise TypeError(f"{_NAMES[k]} must be a plain array, got a masked array (fill it first)")
     if np.iscomplexobj(x):
         raise TypeError(f"{_NAMES[k]} must be real, got complex values")
     try:
+        kind = np.asarray(x).dtype.kind
         a = np.asarray(x, dtype=np.float64)
     except (TypeError, ValueError):
         raise TypeError(f"{_NAMES[k]} must be an array of real numbers, got "
                         f"{type(x).__name__}") from None  # fmt: skip
+    if kind not in "iuf":
+        raise TypeError(f"{_NAMES[k]} must be an array of real numbers, got "
+                        f"{'booleans' if kind == 'b' else np.asarray(x).dtype}")  # fmt: skip
     if a.ndim != 1:
         raise ValueError(f"{_NAMES[k]} must be 1-D, got shape {a.shape}")
     return np.ascontiguousarray(a)

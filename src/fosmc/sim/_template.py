@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from ..fractional.compiled import FASTMATH
-from .tick import BAD_COMMAND, BAD_SHAPE, BAD_VALUE, OK, TickState
+from .tick import BAD_COMMAND, BAD_SHAPE, BAD_STATE, BAD_VALUE, OK, TickState
 
 NONFINITE, Q_BOUND, TAU_BOUND = 1, 2, 3
 STATUS = ("OK", "NONFINITE", "Q_BOUND", "TAU_BOUND")
@@ -134,6 +134,7 @@ class Workspace(NamedTuple):
     M: np.ndarray  # (n, n): the plant's inertia, its Cholesky factor, the nominal inertia
     L: np.ndarray
     Mn: np.ndarray
+    meta: np.ndarray  # (1,) int64: TickState.meta, which the unchecked tick does not read
 
 
 def workspace(n: int) -> Workspace:
@@ -147,13 +148,14 @@ def workspace(n: int) -> Workspace:
     Returns
     -------
     Workspace
-        Vectors of shape (n,), ``scratch`` (5, n), ``kq``/``kv`` (4, n) and
-        matrices (n, n). The caller allocates it, so that the loop allocates
+        Vectors of shape (n,), ``scratch`` (5, n), ``kq``/``kv`` (4, n),
+        matrices (n, n) and ``meta`` (1,) int64. The caller allocates it, so that the loop allocates
         nothing and can be compiled without numba's reference counting.
     """
     vec = [np.zeros(n) for _ in range(18)]
     return Workspace(*vec, np.zeros((5, n)), np.zeros((4, n)), np.zeros((4, n)),
-                     np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)))  # fmt: skip
+                     np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n)),
+                     np.zeros(1, dtype=np.int64))  # fmt: skip
 
 
 # --- the templates ---------------------------------------------------------------
@@ -162,11 +164,16 @@ def workspace(n: int) -> Workspace:
 def checked_tick(st, q, qd, qr, qdr, qddr):
     """:func:`control_tick` with its inputs and its command checked; returns a status.
 
-    ``OK`` (0); ``BAD_SHAPE + k`` or ``BAD_VALUE + k`` if argument ``k`` (q, q̇,
-    q_d, q̇_d, q̈_d, then the applied torque ``st.tau``) has the wrong length or a
-    non-finite entry, in which case nothing is changed; ``BAD_COMMAND`` if the
-    law's command is not finite (the law's state has then advanced).
+    ``OK`` (0), and ``st.meta[0]`` counts the tick; ``BAD_STATE`` if an array
+    of ``st`` has another shape than the tick was compiled and ``st`` made for
+    (:mod:`fosmc.sim.tick`: the arrays would be read past their ends);
+    ``BAD_SHAPE + k`` or ``BAD_VALUE + k`` if argument ``k`` (q, q̇, q_d, q̇_d,
+    q̈_d, then the applied torque ``st.tau``) has the wrong length or a
+    non-finite entry. In these cases nothing is changed. ``BAD_COMMAND`` if
+    the law's command is not finite (the law's state has then advanced).
     """
+    if not _state_ok(st):
+        return BAD_STATE
     n = st.tau.shape[0]
     if q.shape[0] != n:
         return BAD_SHAPE
@@ -195,6 +202,7 @@ def checked_tick(st, q, qd, qr, qdr, qddr):
     for i in range(n):
         if not np.isfinite(st.tau[i]):
             return BAD_COMMAND
+    st.meta[0] += 1
     return OK
 
 
@@ -242,7 +250,7 @@ def run_loop(models, start, timing, act, bounds, sensing, ctrl, out, ws):
         q[i], qd[i], tau[i], s[i] = start.q0[i], start.qd0[i], 0.0, 0.0
         pending[i], vf[i] = 0.0, 0.0
     first = True
-    tick = TickState(models.nominal, gains, ops, adapt, Mn, hn, cmd, s, ws.scratch)
+    tick = TickState(models.nominal, gains, ops, adapt, Mn, hn, cmd, s, ws.scratch, ws.meta)
     wait = 0  # steps until the next control tick (a counter: no integer division a step)
     for k in range(n_steps + 1):
         t = k * dt
@@ -282,8 +290,9 @@ def run_loop(models, start, timing, act, bounds, sensing, ctrl, out, ws):
                     tau[i] = cmd[i]
         # record the state at t and the torque applied over [t, t + dt)
         T[k] = t
-        for i in range(n):
+        for i in range(n):  # the whole row first: a diverged run's record is all of it
             Q[k, i], QD[k, i], QR[k, i], TAU[k, i], S[k, i] = q[i], qd[i], qr[i], tau[i], s[i]
+        for i in range(n):
             if not (np.isfinite(q[i]) and np.isfinite(qd[i]) and np.isfinite(tau[i])):
                 return NONFINITE, k
             if abs(q[i] - qr[i]) > q_bound:
@@ -315,7 +324,9 @@ def run_loop(models, start, timing, act, bounds, sensing, ctrl, out, ws):
     return OK, n_steps
 
 
-_accel = _tick = None  # run_loop calls accel and control_tick inlined, bound by fosmc.sim.cache
+# run_loop calls accel and control_tick inlined, checked_tick calls control_tick and the
+# state's shape check (generated for its Layout by fosmc.sim._generate); fosmc.sim.cache binds
+_accel = _tick = _state_ok = None
 
 
 def jit_loop(loop, cache: bool):

@@ -6,6 +6,16 @@ it inlined; :class:`fosmc.control.runtime.Runtime` calls it compiled on its
 own (:func:`fosmc.sim.cache.tick_for`), through ``checked_tick``, which checks
 its inputs and returns one of the status codes below. A user's ``@njit`` loop
 calls it with a :class:`TickState`.
+
+Memory safety. A compiled kernel reads its arrays without bounds checks, so a
+state of the wrong shapes (a matrix of the wrong size, another robot's state)
+would be read and written past its ends. The compiled tick therefore checks,
+once per call, every array of its state: the joints and the nominal model's
+parameters against the numbers it was compiled for (:class:`Layout`), the
+law's arrays against the record ``meta`` that :func:`tick_state` writes when
+it makes the state. A state of other shapes gives ``BAD_STATE`` and is not
+touched. (The check is a few integer comparisons; its cost is measured in
+``benchmarks/bench_runtime.py``.)
 """
 
 from __future__ import annotations
@@ -14,11 +24,25 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["BAD_COMMAND", "BAD_SHAPE", "BAD_VALUE", "OK", "Layout", "TickState"]
+__all__ = [
+    "BAD_COMMAND",
+    "BAD_SHAPE",
+    "BAD_STATE",
+    "BAD_VALUE",
+    "META",
+    "OK",
+    "Layout",
+    "TickState",
+    "tick_state",
+]
 
 # The status of a checked tick: OK, or a base plus the argument's index (0 q, 1 qd, 2 qr,
-# 3 qdr, 4 qddr, 5 the applied torque st.tau), or the command is not finite.
-OK, BAD_SHAPE, BAD_VALUE, BAD_COMMAND = 0, 10, 20, 30
+# 3 qdr, 4 qddr, 5 the applied torque st.tau), or the command is not finite, or the state's
+# arrays have other shapes than the tick was made for (nothing is changed then).
+OK, BAD_SHAPE, BAD_VALUE, BAD_COMMAND, BAD_STATE = 0, 10, 20, 30, 40
+# The head of TickState.meta: the tick count, the size of adapt, of an array of gains (0 for
+# a NamedTuple); the shapes of the law's constant and state arrays follow.
+META = 3
 
 
 class TickState(NamedTuple):
@@ -38,6 +62,11 @@ class TickState(NamedTuple):
         The sliding variable.
     scratch : ndarray (5, n)
         The law's scratch.
+    meta : ndarray of int64
+        The state's record, written by :func:`tick_state`: ``meta[0]`` counts
+        the ticks taken (the checked tick adds one per successful call), then
+        the sizes and shapes of the other arrays (:data:`META`), against which
+        the compiled tick checks them at every call.
     """
 
     nominal: np.ndarray
@@ -49,6 +78,36 @@ class TickState(NamedTuple):
     tau: np.ndarray
     s: np.ndarray
     scratch: np.ndarray
+    meta: np.ndarray
+
+
+def tick_state(nominal: np.ndarray, gains, ops, adapt: np.ndarray, n: int) -> TickState:
+    """A :class:`TickState` for ``n`` joints, its scratch zeroed and its record written.
+
+    Parameters
+    ----------
+    nominal : ndarray
+        The nominal model's parameters (kept, not copied).
+    gains : NamedTuple or ndarray
+        The law's gains.
+    ops : LawOps
+        The law's constants and state (kept, not copied: updated in place).
+    adapt : ndarray (k,)
+        The adaptive estimates (kept, updated in place).
+    n : int
+        The number of joints.
+
+    Returns
+    -------
+    TickState
+        With ``Mn`` (n, n), ``hn``, ``tau``, ``s`` (n,), ``scratch`` (5, n) zeroed
+        and ``meta`` the record of every shape (tick count 0).
+    """
+    arrays = (*ops.const, *ops.state)
+    g = 0 if isinstance(gains, tuple) else int(np.shape(gains)[0])
+    meta = np.array([0, adapt.shape[0], g, *(d for a in arrays for d in a.shape)], dtype=np.int64)
+    return TickState(nominal, gains, ops, adapt, np.zeros((n, n)), np.zeros(n), np.zeros(n),
+                     np.zeros(n), np.zeros((5, n)), meta)  # fmt: skip
 
 
 class Layout(NamedTuple):
@@ -62,9 +121,14 @@ class Layout(NamedTuple):
         The numbers of arrays in ``LawOps.const`` and ``LawOps.state``.
     ndims : tuple of int
         The number of dimensions of each const, then each state array.
+    n_dof, n_params : int
+        The number of joints and of the nominal model's parameters: a tick is
+        compiled for them, and refuses a state of others (``BAD_STATE``).
     """
 
     gains: type | None
     n_const: int
     n_state: int
     ndims: tuple
+    n_dof: int
+    n_params: int
