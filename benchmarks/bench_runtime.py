@@ -8,6 +8,12 @@ the same 19 array arguments and no work (the dispatcher's cost), the same tick
 called through its TickState from Python (which unboxes the nested tuples),
 and the compiled simulator's loop per tick at dt = control_dt = 1e-4 over
 20 s (tick plus one RK4 step of the plant, and the recording).
+
+The cost of the tick's memory-safety check (issue 27: every array of the
+state is checked against its record once per call) is measured against a
+peer compiled in the same run from the same generated source without it: the
+tick as it was before the check, in a njit loop and behind a copy of the
+``step`` of before (``--quick`` for CI: fewer calls).
 """
 
 from __future__ import annotations
@@ -21,6 +27,8 @@ from numba import njit
 
 import fosmc
 from fosmc import control, robots, scenarios
+from fosmc.sim import _generate
+from fosmc.sim import cache as loop_cache
 
 
 def per_call(fn, n: int, repeat: int = 5) -> float:
@@ -37,6 +45,51 @@ def per_call(fn, n: int, repeat: int = 5) -> float:
 @njit
 def _noop(*args):
     return 0
+
+
+_CHECK = "    if not _state_ok(st):\n        return BAD_STATE\n"
+_COUNT = "    st.meta[0] += 1\n"
+
+
+def unchecked_tick(rt):
+    """The runtime's tick compiled from the same source without the state check (as before)."""
+    law, nominal = rt._kernels
+    src = _generate.source({"law": law, "nominal": nominal}, cached=False, layout=rt._layout)
+    assert _CHECK in src and _COUNT in src
+    src = src.replace(_CHECK, "").replace(_COUNT, "")
+    namespace = {"__name__": loop_cache.IN_MEMORY, "_k_law": law, "_k_nominal": nominal}
+    if rt._layout.gains is not None:
+        namespace["_Gains"] = rt._layout.gains
+    exec(compile(src, "<unchecked tick>", "exec"), namespace)
+    return namespace["tick"], namespace["step"]
+
+
+def old_step(rt, step):
+    """``Runtime.step`` as it was before issue 27 (out= only), around ``step``."""
+    st, args0, shape = rt._st, rt._args, (rt.n_dof,)
+
+    def call(q, qd, qr, qdr, qddr, out):
+        if out is not None and not (type(out) is np.ndarray and out.dtype.char == "d"
+                                    and out.shape == shape):  # fmt: skip
+            raise ValueError("out")
+        status = step(*args0, q, qd, qr, qdr, qddr)
+        if status != 0:
+            raise ValueError(status)
+        if not rt._warned and 1 * rt.control_dt > rt.horizon * (1 + 1e-9):
+            pass
+        out[...] = st.tau
+        return out
+
+    return call
+
+
+def alternating(fns, n: int, rounds: int = 7) -> list[float]:
+    """Best µs per call of each of ``fns``, measured in alternating rounds (fair under load)."""
+    best = [np.inf] * len(fns)
+    for _ in range(rounds):
+        for i, fn in enumerate(fns):
+            best[i] = min(best[i], per_call(fn, n, repeat=1))
+    return best
 
 
 def main() -> None:
@@ -68,6 +121,27 @@ def main() -> None:
     t0 = time.perf_counter()
     loop(st, q, z, n * 5)
     t_njit = (time.perf_counter() - t0) / (n * 5) * 1e6
+    peer_tick, peer_step = unchecked_tick(rt)
+    before = old_step(rt, peer_step)
+    before(q, z, z, z, z, out)
+    t_new, t_old = alternating([lambda: rt.step(q, z, z, z, z, out=out),
+                                lambda: before(q, z, z, z, z, out)], n // 4)  # fmt: skip
+
+    @njit
+    def peer_loop(st, q, z, steps):
+        s = 0
+        for _ in range(steps):
+            s += peer_tick(st, q, z, z, z, z)
+        return s
+
+    peer_loop(st, q, z, 10)
+    k_new, k_old = [], []
+    for _ in range(5):  # alternating rounds
+        for fn, acc in ((loop, k_new), (peer_loop, k_old)):
+            t0 = time.perf_counter()
+            fn(st, q, z, n)
+            acc.append((time.perf_counter() - t0) / n * 1e6)
+    k_new, k_old = min(k_new), min(k_old)
     sc = scenarios.paper_case(2, 20.0)
     fosmc.simulate(robot, ctrl, sc.replace(horizon=0.01), dt=1e-4, control_dt=1e-4)
     t0 = time.perf_counter()
@@ -86,6 +160,13 @@ def main() -> None:
     ]
     for name, t in rows:
         print(f"| {name} | {t:.3f} | {t / t_sim:.2f} |")
+    print("\n### The state check of the tick (issue 27), against the tick without it\n")
+    print("| call | with the check, µs | without (as before), µs | ratio |")
+    print("|---|---|---|---|")
+    print(f"| `rt.step(..., out=buf)` from Python | {t_new:.3f} | {t_old:.3f} | "
+          f"{t_new / t_old:.3f} |")  # fmt: skip
+    print(f"| the tick in a user's `@njit` loop | {k_new:.4f} | {k_old:.4f} | "
+          f"{k_new / k_old:.3f} |")  # fmt: skip
     print(
         f"\nof `step`: {t_noop:.2f} µs is numba's dispatch of 19 arrays, "
         f"{t_njit:.2f} µs the tick itself, the rest ({max(t_step - t_noop - t_njit, 0):.2f} "

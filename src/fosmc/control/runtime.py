@@ -130,6 +130,7 @@ class Runtime:
         ndims = tuple(a.ndim for a in (*ops.const, *ops.state))
         layout = Layout(gains_cls, len(ops.const), len(ops.state), ndims, n, params.shape[0])
         self._tick, self._step = cache.tick_for(ck.law, model.mass_bias, layout)
+        self._kernels, self._layout = (ck.law, model.mass_bias), layout
         st = self._st
         self._args = (st.nominal, flat_gains, *(np.ascontiguousarray(a) for a in ops.const),
                       *ops.state, st.adapt, st.Mn, st.hn, st.tau, st.s, st.scratch,
