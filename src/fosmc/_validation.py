@@ -64,6 +64,35 @@ def check_positive(name: str, value: object) -> float:
     return check_range(name, value, 0.0, None, lo_open=True)
 
 
+def check_period(name: str, value: object) -> float:
+    """A time step or period, s: > 0 and finite; a float32 is read as the decimal it shows.
+
+    ``float(np.float32(1e-4))`` is 9.99999974737875e-05: widening a float32
+    keeps its binary value, whose extra digits are noise (a float32 holds
+    about 7 significant digits), and ``1e-3`` is then no integer multiple of
+    it. The user wrote 1e-4, and a float32's shortest decimal (``str``, which
+    reads back as the same float32) is what was written: a float32 or float16
+    period is taken as that decimal, as a float64. Any other number is taken
+    as it is.
+
+    Parameters
+    ----------
+    name : str
+        The parameter's name, for the message.
+    value : object
+        The period.
+
+    Returns
+    -------
+    float
+        The period, s.
+    """
+    v = check_positive(name, value)
+    if isinstance(value, (np.float32, np.float16)):
+        v = float(str(value))
+    return v
+
+
 def check_choice(name: str, value: object, choices: Iterable[str]) -> str:
     """Check that ``value`` is one of ``choices``; the error lists them."""
     choices = tuple(choices)

@@ -20,7 +20,17 @@ def plot_result(res: SimulationResult):
     Returns
     -------
     matplotlib.figure.Figure
+
+    Raises
+    ------
+    ValueError
+        If a trace holds a non-finite value (matplotlib would leave a silent gap).
     """
+    for name in ("time", "q", "q_ref", "tau", "s"):
+        a = np.asarray(getattr(res, name))
+        if not np.all(np.isfinite(a)):
+            bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
+            raise ValueError(f"res.{name} must be finite to be plotted; entry {bad} is {a[bad]}")
     import matplotlib
 
     matplotlib.use("Agg", force=False)

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import check_int, check_positive, check_real_array, check_type
+from .._validation import check_int, check_period, check_real_array, check_type
 from ..law import check_controller, lowered
 from ..robots.base import Manipulator
 from ..sim import cache
@@ -107,8 +107,8 @@ class Runtime:
             if nominal.n_dof != robot.n_dof:
                 raise ValueError(f"nominal model has {nominal.n_dof} joints, robot has "
                                  f"{robot.n_dof}")  # fmt: skip
-        self.control_dt = check_positive("control_dt", control_dt)
-        self.horizon = check_positive("horizon", horizon)
+        self.control_dt = check_period("control_dt", control_dt)
+        self.horizon = check_period("horizon", horizon)
         if math.isinf(self.control_dt) or math.isinf(self.horizon):
             raise ValueError("control_dt and horizon must be finite")
         if self.horizon < self.control_dt:

@@ -87,11 +87,18 @@ def render(model: object, result: SimulationResult, path: str | Path, *, fps: fl
     Raises
     ------
     ValueError
-        If the format is not one of :data:`FORMATS`, or the joints disagree.
+        If the format is not one of :data:`FORMATS`, the joints disagree, or
+        ``result`` holds a non-finite q or q_d (nothing is written then).
     RuntimeError
         If MuJoCo cannot render off screen here, or ffmpeg is missing or fails.
     """
     check_type("result", result, SimulationResult, "a fosmc.SimulationResult")
+    for name in ("q", "q_ref") if ghost else ("q",):
+        a = np.asarray(getattr(result, name))
+        if not np.all(np.isfinite(a)):
+            k, j = (int(i) for i in np.argwhere(~np.isfinite(a))[0])
+            raise ValueError(f"result.{name} must be finite to be drawn; sample {k} (t = "
+                             f"{result.time[k]:g} s), joint {j} is {a[k, j]}")  # fmt: skip
     path = Path(path)
     if path.suffix.lower() not in FORMATS:
         raise ValueError(f"{path}: a video must be one of {', '.join(FORMATS)}")

@@ -21,7 +21,7 @@ from .._validation import (
     check_bound,
     check_finite_array,
     check_int,
-    check_positive,
+    check_period,
     check_real_array,
     check_type,
 )
@@ -243,14 +243,16 @@ def check_periods(dt: object, control_dt: object) -> tuple[float, float, int]:
     Parameters
     ----------
     dt, control_dt : float
-        Plant step and control period, s, > 0; ``control_dt`` an integer multiple of ``dt``.
+        Plant step and control period, s, > 0; ``control_dt`` an integer multiple of ``dt``
+        (relative tolerance 1e-9). A float32 is read as the decimal it shows
+        (:func:`fosmc._validation.check_period`): ``np.float32(1e-4)`` is 1e-4.
 
     Returns
     -------
     dt, control_dt, ratio : float, float, int
     """
-    dt = check_positive("dt", dt)
-    control_dt = check_positive("control_dt", control_dt)
+    dt = check_period("dt", dt)
+    control_dt = check_period("control_dt", control_dt)
     if dt > control_dt:
         raise ValueError(f"dt must not exceed control_dt = {control_dt:g}, got {dt:g}")
     ratio = round(control_dt / dt)
@@ -333,7 +335,12 @@ def closed_loop(
         raise ValueError(f"nominal model has {nominal.n_dof} joints, robot has {n_dof}")
     scenario.check()
     n_steps = _n_steps(dt, float(scenario.horizon))
+    if control_dt > float(scenario.horizon) * (1 + 1e-9):
+        raise ValueError(f"control_dt must not exceed the scenario's horizon = "
+                         f"{scenario.horizon:g} s (the run would be one tick), got "
+                         f"{control_dt:g}")  # fmt: skip
     tau_max = drive.limits(n_dof)
     drive.measured.resolutions(n_dof)  # the number of joints
+    drive.measured.filter_coefficient(control_dt)  # a filter that does not round to a constant
     return ClosedLoop(plant, n_dof, controller, scenario, nominal, dt, control_dt, ratio,
                       n_steps, tau_max, drive.noise_array(), drive, bounds)  # fmt: skip

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 
 import numpy as np
 
@@ -12,6 +13,9 @@ from .._validation import check_real_array
 __all__ = ["Sensor"]
 
 VELOCITIES = ("measured", "difference")
+# The finest resolution taken, rad: below it the rounding is under the float64 spacing of a
+# position of a few rad (it would change nothing), and q / r overflows for a subnormal r.
+MIN_RESOLUTION = 1e-15
 
 
 @dataclasses.dataclass(frozen=True)
@@ -22,7 +26,8 @@ class Sensor:
     ----------
     resolution : float or sequence of float, default 0
         Encoder resolution at the joint, rad (one per joint, or one for all),
-        >= 0; 0 for an exact position. The measured position is the true one
+        0 for an exact position, else at least :data:`MIN_RESOLUTION` (1e-15
+        rad: a finer step rounds nothing). The measured position is the true one
         rounded to the nearest multiple, q_m = r round(q / r), and then the
         position noise of :func:`fosmc.simulate` is added on top.
     velocity : {"measured", "difference"}, default "measured"
@@ -38,8 +43,11 @@ class Sensor:
         under a held input; v_0 = 0 and q_{m,-1} = q_{m,0} (a drive starts
         from rest).
     cutoff : float, default inf
-        The filter's cutoff f_c, Hz, > 0; ``inf`` for the raw difference. Only
-        read with ``velocity="difference"``.
+        The filter's cutoff f_c, Hz, > 0 (any real number: a NumPy float or
+        integer too); ``inf`` for the raw difference. Only read with
+        ``velocity="difference"``; a cutoff so low that a rounds to 1 at the
+        control period (the velocity would stay 0) is refused by
+        :meth:`filter_coefficient`.
 
     Examples
     --------
@@ -58,11 +66,16 @@ class Sensor:
         if r.ndim > 1 or r.size < 1 or not np.all(np.isfinite(r)) or np.any(r < 0):
             raise ValueError(f"resolution must be finite values >= 0 (rad), one per joint or "
                              f"one for all, got {self.resolution!r}")  # fmt: skip
+        if np.any((r > 0) & (r < MIN_RESOLUTION)):
+            raise ValueError(f"resolution must be 0 (exact) or at least {MIN_RESOLUTION:g} rad "
+                             f"(a finer step rounds nothing, and q / r overflows), got "
+                             f"{self.resolution!r}")  # fmt: skip
         if self.velocity not in VELOCITIES:
             raise ValueError(f"velocity must be one of {VELOCITIES}, got {self.velocity!r}")
         c = self.cutoff
-        if isinstance(c, bool) or not isinstance(c, (int, float)) or not c > 0:  # NaN fails
-            raise ValueError(f"cutoff must be a frequency > 0 (Hz), or inf, got {c!r}")
+        if isinstance(c, (bool, np.bool_)) or not isinstance(c, numbers.Real) or not c > 0:
+            raise ValueError(f"cutoff must be a frequency > 0 (Hz), or inf, got {c!r}")  # NaN too
+        object.__setattr__(self, "cutoff", float(c))  # np.float32, np.int64: a plain float
         if isinstance(self.resolution, (list, np.ndarray)):
             object.__setattr__(self, "resolution", tuple(float(x) for x in r.ravel()))
 
@@ -98,8 +111,22 @@ class Sensor:
         -------
         float
             a, in [0, 1).
+
+        Raises
+        ------
+        ValueError
+            If a rounds to 1 (2π f_c T below the float64 spacing at 1): the
+            filtered velocity would stay 0 for ever.
         """
-        return 0.0 if math.isinf(self.cutoff) else math.exp(-2 * math.pi * self.cutoff * control_dt)
+        if math.isinf(self.cutoff):
+            return 0.0
+        a = math.exp(-2 * math.pi * self.cutoff * control_dt)
+        if a >= 1.0:
+            raise ValueError(f"cutoff = {self.cutoff!r} Hz at control_dt = {control_dt:g} s gives "
+                             "a filter constant exp(-2 pi f_c T) that rounds to 1: the velocity "
+                             "would stay 0; raise the cutoff (to at least "
+                             f"{1e-15 / (2 * math.pi * control_dt):.3g} Hz)")  # fmt: skip
+        return a
 
     def as_dict(self) -> dict:
         """The sensor as plain data (for a result's settings).
