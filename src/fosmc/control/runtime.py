@@ -136,7 +136,8 @@ class Runtime:
                       *ops.state, st.adapt, st.Mn, st.hn, st.tau, st.s, st.scratch,
                       st.meta)  # fmt: skip
         self._shape = (n,)
-        self._warned = False
+        self._warned, self._out = False, None  # the warning given; the last out checked
+        self._last = math.floor(self.horizon * (1 + 1e-9) / self.control_dt)  # within horizon
         self._of = (f"{type(controller).__name__}({controller.gains_dict()!r}) on "
                     f"{type(robot).__name__} ({n} joints), control_dt {self.control_dt!r} s, "
                     f"horizon {self.horizon!r} s, shapes "
@@ -191,7 +192,8 @@ class Runtime:
             saturation or delay); default the command of the last step (zero
             at the first).
         out : ndarray (n,), optional
-            Receives the torque (float64, contiguous); nothing is allocated.
+            Receives the torque (float64, contiguous, writable: checked when a buffer is
+            first given); nothing is allocated.
 
         Returns
         -------
@@ -209,10 +211,12 @@ class Runtime:
             then. Or the law's command is not finite (the law has advanced).
         """
         st = self._st
-        if out is not None and not (type(out) is np.ndarray and out.dtype.char == "d"
-                                    and out.shape == self._shape
-                                    and out.flags.writeable):  # fmt: skip
-            raise ValueError(f"out must be a float64 array of shape ({self.n_dof},), writable")
+        if out is not None and out is not self._out:  # a buffer is checked at its first use
+            if not (type(out) is np.ndarray and out.dtype.char == "d" and out.shape == self._shape
+                    and out.flags.writeable):  # fmt: skip
+                raise ValueError(f"out must be a float64 array of shape ({self.n_dof},), "
+                                 "writable")  # fmt: skip
+            self._out = out
         if applied is not None:
             a = _vector(applied, 5)
             if a.shape[0] != self.n_dof:
@@ -238,7 +242,7 @@ class Runtime:
             if applied is not None and status < tpl.BAD_COMMAND:
                 st.tau[...] = keep
             raise self._error(status, args, applied)
-        if not self._warned and self.ticks * self.control_dt > self.horizon * (1 + 1e-9):
+        if not self._warned and st.meta[0] > self._last:
             self._warned = True
             warnings.warn(f"the run has gone past its horizon of {self.horizon:g} s, over "
                           "which the fractional operators were fitted; make a runtime with a "
@@ -318,7 +322,7 @@ class Runtime:
         for _, a, b in pairs:
             a[...] = b
         st.meta[0] = ticks
-        self._warned = ticks * self.control_dt > self.horizon * (1 + 1e-9)
+        self._warned = ticks > self._last
 
     @property
     def ticks(self) -> int:
