@@ -19,7 +19,9 @@ import tempfile
 import time
 from pathlib import Path
 
-from fosmc.experiments.sweep import Sweep, read_rows, run_sweep
+from fosmc.experiments.sweep.config import Sweep
+from fosmc.experiments.sweep.study import run_sweep
+from fosmc.experiments.sweep.tables import read_rows
 
 
 def main() -> None:

@@ -322,7 +322,7 @@ def test_the_returns_rule_reads_bodies():
         True, False, False, False
     ]  # fmt: skip
     assert "fosmc.metrics.rms" in RETURNING and "fosmc.control.base.Controller.lower" in RETURNING
-    assert "fosmc.experiments.executors.sigint_blocked" not in RETURNING  # a context manager
+    assert "fosmc.experiments.runs.executors.sigint_blocked" not in RETURNING  # a context manager
 
 
 # --- unknown keywords ----------------------------------------------------------
@@ -435,7 +435,7 @@ def test_known_gaps_are_keyed_by_their_file():
 def test_the_rules_see_the_package():
     """The walk finds the modules and callables (an import change could empty it)."""
     modules = {m.__name__ for m in _public_modules()}
-    assert {"fosmc.fractional", "fosmc.control", "fosmc.experiments.sweep"} <= modules
+    assert {"fosmc.fractional", "fosmc.control", "fosmc.experiments.sweep.study"} <= modules
     assert "fosmc.fractional._kernels" not in modules
     assert "fosmc.fractional.derivative.derivative" in PUBLIC
     assert "fosmc.control.fofxntsm.FxNTSM" in PUBLIC

@@ -39,8 +39,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import readme_tables as rt
 
-from fosmc.experiments.claims import TIE, TOL
-from fosmc.experiments.fair_study import STARTUP_SLACK
+from fosmc.experiments.paper.claims import TIE, TOL
+from fosmc.experiments.paper.fair.study import STARTUP_SLACK
 
 ROOT = Path(__file__).resolve().parents[1]
 START, END = "<!-- findings:start -->", "<!-- findings:end -->"
@@ -519,7 +519,7 @@ over the second half on the realistic arm).
 starting the reference at the measured q(0) and blending it into q_d over
 0.5 s removes the t = 0 torque of the Riemann–Liouville term (on the ideal
 arm AFoFxNTSM's start-up peak falls from 2.4 kN m to under 80 N m, checked by
-`tests/realism/test_conditions.py`; on the realistic arm its paper gains no
+`tests/experiments/realism/test_conditions.py`; on the realistic arm its paper gains no
 longer saturate at all, 0 s against 0.212 s). Its steady RMS barely moves
 (0.000475 against 0.000443 rad on the ideal arm), the RMS-tuned AFoFxNTSM
 improves (1.96e-05 against 9.18e-05), and ATDENTSM loses (0.00187 against
@@ -533,7 +533,7 @@ and expect 1e-3 rad, not 1e-7.
 """
 
 # Numbers of the prose that the report does not hold: the study's run time, its date, and the
-# start-up peaks measured by tests/realism/test_conditions.py.
+# start-up peaks measured by tests/experiments/realism/test_conditions.py.
 NOT_IN_REPORT = {"301", "51", "2026", "12", "16", "2.4", "80"}
 _NUMBER = re.compile(r"(?<![\w.])\d+(?:\.\d+)?(?:e[+-]?\d+)?")
 

@@ -19,7 +19,9 @@ import argparse
 import numpy as np
 from _options import parser
 
-from fosmc.experiments.sweep import Sweep, read_rows, run_sweep, summarize
+from fosmc.experiments.sweep.config import Sweep
+from fosmc.experiments.sweep.study import run_sweep
+from fosmc.experiments.sweep.tables import read_rows, summarize
 
 
 def options() -> argparse.Namespace:

@@ -2,7 +2,7 @@
 
 Run:  python examples/tutorials/tuning.py [--quick] [--out DIR]
 
-``fosmc.experiments.tune.tune`` (``fosmc tune FILE`` on the command line) reads
+``fosmc.experiments.tune.search.tune`` (``fosmc tune FILE`` on the command line) reads
 a sweep file with ``[axes]`` to search and a ``[tune]`` section, minimises a
 weighted sum of mean RMS, chattering and effort on the nominal plant, scores
 the base gains first, stores the study in ``OUT/tune.db`` (run it again to
@@ -28,7 +28,7 @@ from _options import parser
 
 import fosmc
 from fosmc import control, metrics, robots, scenarios
-from fosmc.experiments.tune import tune
+from fosmc.experiments.tune.search import tune
 
 CONFIG = """\
 # Tune the reaching-law gains of AFoFxNTSM on Case 2 for RMS, with a small penalty on

@@ -6,8 +6,11 @@ import time
 import pytest
 
 from fosmc.cli import main
-from fosmc.experiments.sweep import ConfigError, Sweep, load_sweep
-from fosmc.experiments.tune import gains_from_toml, tune
+from fosmc.experiments.sweep.checks import ConfigError
+from fosmc.experiments.sweep.config import Sweep
+from fosmc.experiments.sweep.toml_file import load_sweep
+from fosmc.experiments.tune.config import gains_from_toml
+from fosmc.experiments.tune.search import tune
 
 from ._util import SMALL_TUNE, needs_ur5, write
 

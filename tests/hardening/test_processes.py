@@ -7,7 +7,8 @@ import time
 
 import pytest
 
-from fosmc.experiments.sweep import load_sweep, read_rows
+from fosmc.experiments.sweep.tables import read_rows
+from fosmc.experiments.sweep.toml_file import load_sweep
 
 from ._util import (
     SMALL_SWEEP,

@@ -11,8 +11,11 @@ import pytest
 from fosmc import _io
 from fosmc._io import atomic_write_text
 from fosmc.cli import main
-from fosmc.experiments import sweep as sweep_mod
-from fosmc.experiments.sweep import load_sweep, read_rows, run_sweep
+from fosmc.experiments import runs, sweep
+from fosmc.experiments.sweep import study as sweep_study
+from fosmc.experiments.sweep.study import run_sweep
+from fosmc.experiments.sweep.tables import read_rows
+from fosmc.experiments.sweep.toml_file import load_sweep
 
 from ._util import SMALL_SWEEP, SMALL_TUNE, kill_parent, n_runs, start, wait_for, write
 
@@ -65,7 +68,7 @@ def test_runs_without_a_fingerprint_are_refused(tmp_path, small):
     out = tmp_path / "out"
     run_sweep(small, out, scheduler="serial")
     (out / "sweep.json").unlink()
-    with pytest.raises(sweep_mod.ConfigChangedError, match=r"holds runs but no sweep\.json"):
+    with pytest.raises(runs.ConfigChangedError, match=r"holds runs but no sweep\.json"):
         run_sweep(small, out, scheduler="serial")
 
 
@@ -124,12 +127,12 @@ def test_a_stray_run_file_is_named_and_not_counted(tmp_path, small):
     before = read_rows(out)
     shutil.copy(out / "runs" / "run-000001.json", out / "runs" / "run-000999.json")
     (out / "runs" / "notes.txt").write_text("mine")
-    with pytest.warns(sweep_mod.SweepWarning) as rec:
+    with pytest.warns(runs.SweepWarning) as rec:
         run_sweep(small, out, scheduler="serial")
     msg = str(rec[0].message)
     assert "2 file(s) not counted" in msg and "run-000999.json: run 999 is not in this sweep" in msg
     assert "notes.txt" in msg
-    with pytest.warns(sweep_mod.SweepWarning, match="run-000999.json"):
+    with pytest.warns(runs.SweepWarning, match="run-000999.json"):
         rows = read_rows(out)
     assert rows == before
     import pyarrow.parquet as pq
@@ -152,19 +155,19 @@ def test_a_damaged_run_file_is_named_and_the_run_redone(tmp_path, small, damage,
     run_sweep(small, out, scheduler="serial")
     before = read_rows(out)
     damage(out / "runs" / "run-000002.json")
-    with pytest.warns(sweep_mod.SweepWarning, match=f"run-000002.json: {reason}"):
+    with pytest.warns(runs.SweepWarning, match=f"run-000002.json: {reason}"):
         assert len(read_rows(out)) == 3  # never counted
-    with pytest.warns(sweep_mod.SweepWarning, match="run-000002.json"):
+    with pytest.warns(runs.SweepWarning, match="run-000002.json"):
         run_sweep(small, out, scheduler="serial")
     assert _strip(read_rows(out)) == _strip(before)  # redone, bit for bit
 
 
 def test_another_sweeps_run_file_is_detected(tmp_path, small):
-    other = sweep_mod.Sweep(**{**small.__dict__, "seed": 4})
+    other = sweep.Sweep(**{**small.__dict__, "seed": 4})
     run_sweep(small, tmp_path / "a", scheduler="serial")
     run_sweep(other, tmp_path / "b", scheduler="serial")
     shutil.copy(tmp_path / "b" / "runs" / "run-000000.json", tmp_path / "a" / "runs")
-    with pytest.warns(sweep_mod.SweepWarning, match="run-000000.json: not run 0 of this sweep"):
+    with pytest.warns(runs.SweepWarning, match="run-000000.json: not run 0 of this sweep"):
         run_sweep(small, tmp_path / "a", scheduler="serial")
     assert _strip(read_rows(tmp_path / "a")) != _strip(read_rows(tmp_path / "b"))
 
@@ -172,20 +175,20 @@ def test_another_sweeps_run_file_is_detected(tmp_path, small):
 # --- a failed write is not a failed run --------------------------------------------------------
 def test_a_failed_trace_write_leaves_the_run_to_be_done_again(tmp_path, small, monkeypatch):
     out = tmp_path / "out"
-    real = sweep_mod.atomic_save_path
+    real = sweep_study.atomic_save_path
 
     def flaky(path, save):
         if path.name == "run-000001.npz":
             raise PermissionError(errno.EACCES, "Permission denied", str(path))
         return real(path, save)
 
-    monkeypatch.setattr(sweep_mod, "atomic_save_path", flaky)
+    monkeypatch.setattr(sweep_study, "atomic_save_path", flaky)
     why = r"1 of 4 runs could not be saved \(first: run 1: .*Permission denied"
-    with pytest.raises(sweep_mod.SweepIncomplete, match=why):
+    with pytest.raises(sweep.SweepIncomplete, match=why):
         run_sweep(small, out, scheduler="serial", save_traces=True)
     assert not (out / "runs" / "run-000001.json").exists()  # not recorded as failed
     assert [r["index"] for r in read_rows(out)] == [0, 2, 3]
-    monkeypatch.setattr(sweep_mod, "atomic_save_path", real)  # the folder is fixed
+    monkeypatch.setattr(sweep_study, "atomic_save_path", real)  # the folder is fixed
     run_sweep(small, out, scheduler="serial", save_traces=True)
     rows = read_rows(out)
     assert [r["status"] for r in rows] == ["ok"] * 4
@@ -239,7 +242,7 @@ def test_concurrent_writes_of_the_table_do_not_collide(tmp_path, small):
     def writer():
         try:
             for _ in range(20):
-                sweep_mod.write_table(out, rows)
+                sweep.write_table(out, rows)
         except OSError as exc:
             errors.append(exc)
 

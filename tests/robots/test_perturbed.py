@@ -3,7 +3,7 @@
 The AKB PUMA's draws and products are those of ``fosmc sweep``: checked bit
 for bit against a copy of the code path of the first release (``Sweep.plan``
 and ``_robot`` of ``experiments/sweep.py`` at commit f82801a), and against the
-sweep's plant today (``experiments.plan.run_setup``, which calls ``perturbed``),
+sweep's plant today (``experiments.sweep.plan.run_setup``, which calls ``perturbed``),
 so that the sweep's Monte Carlo results stay those of the first release.
 """
 
@@ -59,8 +59,8 @@ def test_akb_equals_the_first_sweeps_code_path(p, friction):
 @pytest.mark.parametrize("p", [0.0, 0.3])
 def test_akb_equals_the_sweeps_code_path_today(p):
     """The sweep's plant (``plan.run_setup``) is ``perturbed``'s, and the first release's."""
-    plan = pytest.importorskip("fosmc.experiments.plan")
-    from fosmc.experiments.config import Sweep
+    plan = pytest.importorskip("fosmc.experiments.sweep.plan")
+    from fosmc.experiments.sweep.config import Sweep
 
     sw = Sweep(controller="SMC", runs=3, seed=11, perturbation=p, viscous=VISCOUS,
                coulomb=COULOMB, horizon=0.2)  # fmt: skip

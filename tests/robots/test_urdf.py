@@ -156,7 +156,9 @@ def test_every_controller_runs_on_a_six_dof_arm(name):
 
 def test_compare_and_sweep_on_a_urdf_robot(tmp_path):
     from fosmc.experiments import compare
-    from fosmc.experiments.sweep import Sweep, read_rows, run_sweep
+    from fosmc.experiments.sweep.config import Sweep
+    from fosmc.experiments.sweep.study import run_sweep
+    from fosmc.experiments.sweep.tables import read_rows
 
     robot = _ur5()
     rows, _ = compare(horizon=0.5, robot=robot, names=["AFoFxNTSM", "ComputedTorquePD"])

@@ -26,7 +26,8 @@ def _writable(path: str) -> None:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from ..experiments.reproduce import ReproduceSettings, reproduce
+    from ..experiments.reproduce.settings import ReproduceSettings
+    from ..experiments.reproduce.study import reproduce
 
     _writable(args.out)
     st = ReproduceSettings.quick(args.format) if args.quick else ReproduceSettings(fmt=args.format)
@@ -62,7 +63,9 @@ def _log(msg: str) -> None:
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .._io import check_output_dir
-    from ..experiments.sweep import load_sweep, read_rows, run_sweep, summarize
+    from ..experiments.sweep.study import run_sweep
+    from ..experiments.sweep.tables import read_rows, summarize
+    from ..experiments.sweep.toml_file import load_sweep
 
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
@@ -87,8 +90,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:
+    from .._extras import require
     from .._io import check_output_dir
-    from ..experiments.sweep import require
 
     require("optuna", "tune", "fosmc tune")
     if args.trials is not None and args.trials < 1:
@@ -102,9 +105,13 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         return _cmd_tune_fair(args)
     if args.case is not None:
         raise ValueError("--case applies to --fair only; a CONFIG.toml sets [scenario] case")
+    if args.scheduler is not None:
+        raise ValueError("--scheduler applies to --fair only: fosmc tune's trials share one "
+                         "Optuna storage file, which its --workers processes use on this "
+                         "machine")  # fmt: skip
     if args.config is None:
         raise ValueError("fosmc tune needs a CONFIG.toml, or --fair for the fair search")
-    from ..experiments.tune import tune
+    from ..experiments.tune.search import tune
 
     out = args.out or f"fosmc-tune-{Path(args.config).stem}"
     check_output_dir(out, "--out")
@@ -121,7 +128,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
 
 def _cmd_tune_fair(args: argparse.Namespace) -> int:
-    from ..experiments.fair import FairSettings, tune_fair
+    from ..experiments.paper.fair import FairSettings, tune_fair
 
     if args.config is not None:
         raise ValueError("--fair takes no CONFIG.toml: the search is fixed")
@@ -129,12 +136,14 @@ def _cmd_tune_fair(args: argparse.Namespace) -> int:
     out = args.out or "fosmc-tune-fair"
     _writable(out)
     t0 = time.perf_counter()
-    files = tune_fair(out, st, cases=tuple(args.case), workers=args.workers, quiet=args.quiet)
+    remote = args.scheduler not in (None, "serial", "local")
+    files = tune_fair(out, st, cases=tuple(args.case), workers=None if remote else args.workers,
+                      scheduler=args.scheduler, quiet=args.quiet)  # fmt: skip
     for case, path in files.items():
         print(f"case {case}: wrote {path}")
     print(f"fair search: N = {st.trials} trials per controller and case, run to 2 N, "
           f"in {time.perf_counter() - t0:.0f} s; ship with: cp {out}/fair_case*.json "
-          "src/fosmc/experiments/data/")  # fmt: skip
+          "src/fosmc/experiments/paper/fair/data/")  # fmt: skip
     return 0
 
 
@@ -169,9 +178,13 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--out", help="output folder (default fosmc-tune-<config name>)")
     t.add_argument("--trials", type=int, help="total number of trials (overrides the file)")
     t.add_argument("--workers", type=int, default=1, help="parallel worker processes")
+    t.add_argument("--scheduler", help="with --fair: where the studies run: local (a Dask "
+                   "LocalCluster of --workers) or tcp://HOST:PORT (default a process "
+                   "pool)")  # fmt: skip
     t.add_argument("--quiet", action="store_true", help="no progress output")
     t.add_argument("--fair", action="store_true", help="the fair multi-objective search of "
-                   "every compared controller (fosmc.experiments.fair), no CONFIG")  # fmt: skip
+                   "every compared controller (fosmc.experiments.paper.fair), "
+                   "no CONFIG")  # fmt: skip
     t.add_argument("--case", type=int, nargs="+", choices=(1, 2),
                    help="with --fair: the paper's cases to search (default 1 2)")  # fmt: skip
     t.add_argument("--restart", action="store_true", help="discard the study in --out and "

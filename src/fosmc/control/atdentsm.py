@@ -119,7 +119,7 @@ class ATDENTSM(Controller):
     Notes
     -----
     ``paper()`` returns the gains that the fair search (``fosmc tune --fair``,
-    :mod:`fosmc.experiments.fair`) chose for the Case 2 RMS claim: the least
+    :mod:`fosmc.experiments.paper.fair.search`) chose for the Case 2 RMS claim: the least
     steady RMS on ATDENTSM's Pareto front within the steady peak torque and
     chattering of AFoFxNTSM.paper() (+10 %), under the same start-up torque
     cap, search budget and objectives as AFoFxNTSM's own search.

@@ -1,4 +1,4 @@
-"""``fosmc realism``: do the paper's claims survive a real PUMA 560? (issue 15)
+"""``fosmc realism``: do the paper's claims survive a real PUMA 560?
 
 The paper simulates an ideal arm. This study runs every controller of its
 comparison, with the paper's and with fairly tuned gains, under each

@@ -77,8 +77,8 @@ def main(args: argparse.Namespace) -> int:
     int
         0 on success (errors are raised: ``fosmc.cli.main`` reports them on one line).
     """
+    from ..._extras import require
     from ..._io import check_output_dir
-    from ..executors import require
     from .study import run_study
 
     _check(args)

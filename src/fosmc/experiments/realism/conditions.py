@@ -1,8 +1,8 @@
-"""The conditions of the realism study (issue 15), one at a time and combined.
+"""The conditions of the realism study, one at a time and combined.
 
 Each :class:`Condition` is one row of :data:`CONDITIONS`: what the plant, the
-sensor, the actuator and the controller's model are in that condition. The
-families follow the issue:
+sensor, the actuator and the controller's model are in that condition. They
+fall in nine families:
 
 1. actuator limits: the PUMA 560's torque limits (:mod:`.sources`) at 100 % and at
    :data:`REDUCED` of them;
@@ -64,7 +64,7 @@ class Condition:
     label : str
         How the report names it.
     family : int
-        The issue's condition, 1-9 (0: the paper's ideal simulation).
+        Its family of conditions, 1-9 (0: the paper's ideal simulation).
     tau_fraction : float, optional
         Saturation at this fraction of :data:`~.sources.TORQUE_LIMITS`; None: none.
     encoder : bool

@@ -4,9 +4,9 @@
   Section 5 values), ``ATDENTSM.paper()`` (the shipped baseline gains; ref.
   [49] gives none), in Case 2, and FoFxNTSM and ATDENTSM in Case 1.
 - **Tuned gains**: for each comparative claim of
-  :data:`fosmc.experiments.claims.COMPARATIVE`, the point of each controller's
+  :data:`fosmc.experiments.paper.claims.COMPARATIVE`, the point of each controller's
   fair front chosen at the budget of the proposed method's paper gains, by
-  :func:`fosmc.experiments.claims.choose`, as ``fosmc reproduce`` picks them.
+  :func:`fosmc.experiments.paper.claims.choose`, as ``fosmc reproduce`` picks them.
   Identical gains chosen for two claims are one entry.
 
 The heat map's "tuned" column of a controller is the RMS claim's choice
@@ -19,7 +19,7 @@ import dataclasses
 from typing import Any
 
 from ... import control
-from .. import claims, fair
+from ..paper import claims, fair
 
 __all__ = ["Entry", "build", "entries", "from_json"]
 
@@ -157,7 +157,7 @@ def pair(entries_: list[Entry], claim_key: str, side: str) -> Entry | None:
     entries_ : list of Entry
         The study's controllers.
     claim_key : str
-        A key of :data:`fosmc.experiments.claims.COMPARATIVE`.
+        A key of :data:`fosmc.experiments.paper.claims.COMPARATIVE`.
     side : {"a", "b"}
         The claim's proposed method or its rival.
     """

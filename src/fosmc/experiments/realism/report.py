@@ -233,7 +233,7 @@ def write_report(out: Path, st, conds: list, ents: list, cells: dict, counts: di
          [[r["quantity"], ", ".join(f"{v:.4g}" for v in r["values"]), r["unit"], r["source"]]
           for r in hardware_table()]),
         ("h2", "Conditions"),
-        ("table", ["key", "condition", "issue item", "settings", "Monte Carlo"],
+        ("table", ["key", "condition", "family", "settings", "Monte Carlo"],
          [[c.key, c.label, str(c.family), c.describe(), "yes" if c.random else "no"]
           for c in conds]),
     ]  # fmt: skip

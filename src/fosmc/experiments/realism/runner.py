@@ -1,8 +1,8 @@
 """The runs of the realism study: their plan, one run, and the resumable execution.
 
-It reuses the sweep machinery: :func:`fosmc.experiments.executors.map_tasks`
+It reuses the sweep machinery: :func:`fosmc.experiments.runs.executors.map_tasks`
 (serial, process pool or Dask) and the run files of
-:mod:`fosmc.experiments.runfiles` (a fingerprint of the study's configuration
+:mod:`fosmc.experiments.runs.runfiles` (a fingerprint of the study's configuration
 in ``runs/realism.json``, one hashed and checksummed ``runs/run-NNNNNN.json``
 per finished run, written atomically). A killed study, run again, finds the
 files of the runs it finished and repeats none of them.
@@ -16,25 +16,26 @@ lists it.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import traceback
 import zlib
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ... import metrics
-from ..._io import atomic_save_path, atomic_write_text
+from ..._io import atomic_save_path
 from ...sim import SimulationDiverged
 from ...sim.platform import compile_platform
 from ...simulation import simulate
-from ..executors import map_tasks
-from ..runfiles import run_file, scan_runs, warn_problems
 from . import conditions as cd
 from .controllers import Entry
 
-__all__ = ["TRACED", "RunSpec", "plan", "run_batch", "run_one", "run_specs", "saturation"]
+__all__ = ["KEEP", "TRACED", "RunSpec", "job", "plan", "run_one", "saturation"]
+
+# the statuses a run file is written for; a run that raised is attempted again on a rerun
+KEEP = ("ok", "diverged")
 
 # (condition, controller) pairs whose first replicate keeps a decimated trace for the figures
 TRACED = {
@@ -204,107 +205,34 @@ def run_one(spec: RunSpec, entry: Entry, cond: cd.Condition, horizon: float, dt:
     return row
 
 
-def run_batch(specs: list[RunSpec], entries: dict[str, Entry], horizon: float, dt: float,
-              t_w: float, out: str, fp: str) -> dict:  # fmt: skip
-    """Run a batch (in a worker) and commit each ok or diverged run at once, atomically.
+@functools.cache
+def _platform() -> str:
+    """This process's compile platform fingerprint (fixed for the life of the process)."""
+    return compile_platform()["fingerprint"]
+
+
+def job(spec: RunSpec, entries: dict[str, Entry], horizon: float, dt: float, t_w: float,
+        traces: Path | None) -> dict:  # fmt: skip
+    """The study's job for the runner: one run's row, stamped with this worker's platform.
 
     Parameters
     ----------
-    specs : list of RunSpec
-        The batch.
+    spec : RunSpec
+        The run.
     entries : dict
         Entry key -> Entry.
     horizon, dt, t_w : float
         Simulated time, plant step and end of the start-up window, s.
-    out : str
-        The study's folder.
-    fp : str
-        The study's fingerprint.
+    traces : Path, optional
+        Folder for the traces of the traced runs.
 
     Returns
     -------
     dict
-        ``{"done": [index...], "skipped": [(index, status, message)...]}``.
+        The row of :func:`run_one`, with ``platform``: the compile platform's
+        fingerprint of the worker that ran it (a cluster may mix machines).
     """
-    out_p = Path(out)
-    done, skipped = [], []
-    here = compile_platform()["fingerprint"]  # this worker's: a cluster may mix machines
-    for spec in specs:
-        row = run_one(spec, entries[spec.entry], cd.condition(spec.condition), horizon, dt,
-                      t_w, out_p / "traces")  # fmt: skip
-        if row["status"] not in ("ok", "diverged"):
-            skipped.append((spec.index, row["status"], row.get("message", "")))
-            continue
-        row["platform"] = here
-        atomic_write_text(out_p / "runs" / f"run-{spec.index:06d}.json", run_file(fp, spec, row))
-        done.append(spec.index)
-    return {"done": done, "skipped": skipped}
-
-
-def run_specs(
-    specs: list[RunSpec],
-    entries: list[Entry],
-    horizon: float,
-    dt: float,
-    t_w: float,
-    out: Path,
-    fp: str,
-    *,
-    scheduler: str | None = None,
-    workers: int | None = None,
-    batch_size: int = 4,
-    progress: Callable[[int, int], None] | None = None,
-) -> dict:
-    """Run what is not done yet; return the counts and the skipped runs.
-
-    The caller holds the folder's lock and has checked the fingerprint.
-
-    Parameters
-    ----------
-    specs : list of RunSpec
-        The plan.
-    entries : list of Entry
-        The controllers.
-    horizon, dt, t_w : float
-        Simulated time, plant step and end of the start-up window, s.
-    out : Path
-        The study's folder (``runs/``, ``traces/``).
-    fp : str
-        The fingerprint.
-    scheduler, workers
-        As for :func:`fosmc.experiments.executors.map_tasks`.
-    batch_size : int
-        Runs per task.
-    progress : callable, optional
-        ``progress(done, total)``.
-
-    Returns
-    -------
-    dict
-        ``total``, ``done_before``, ``executed`` (runs simulated now), ``skipped``.
-    """  # fmt: skip
-    (out / "runs").mkdir(parents=True, exist_ok=True)
-    (out / "traces").mkdir(exist_ok=True)
-    good, problems = scan_runs(out, specs, fp)
-    warn_problems(out / "runs", problems)
-    todo = [s for s in specs if s.index not in good]
-    total, n_done = len(specs), len(specs) - len(todo)
-    before = n_done
-    if progress:
-        progress(n_done, total)
-    skipped: list = []
-    executed = 0
-
-    def finished(result: dict) -> None:
-        nonlocal n_done, executed
-        n_done += len(result["done"]) + len(result["skipped"])
-        executed += len(result["done"]) + len(result["skipped"])
-        skipped.extend(result["skipped"])
-        if progress:
-            progress(n_done, total)
-
-    by_key = {e.key: e for e in entries}
-    batches = [todo[i : i + batch_size] for i in range(0, len(todo), batch_size)]
-    tasks = [(b, by_key, horizon, dt, t_w, str(out), fp) for b in batches]
-    map_tasks(run_batch, tasks, finished, scheduler=scheduler, workers=workers)
-    return {"total": total, "done_before": before, "executed": executed, "skipped": skipped}
+    row = run_one(spec, entries[spec.entry], cd.condition(spec.condition), horizon, dt, t_w,
+                  traces)  # fmt: skip
+    row["platform"] = _platform()
+    return row

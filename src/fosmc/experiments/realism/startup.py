@@ -25,7 +25,7 @@ window measures the tracking of q_d itself. The start-up window of such a
 run is reported against q_d too (``rms_startup_qd``), since the error to q_r
 alone would flatter it.
 
-The other options the issue names were not taken: FoFxNTSM's
+Two other remedies were weighed and not taken: FoFxNTSM's
 ``first_sample="mean"`` only softens the first sample, and initialising the
 fractional history consistently with ε(0) changes the paper's operator;
 neither applies to ATDENTSM. The blend applies to every controller alike.

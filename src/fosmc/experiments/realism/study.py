@@ -13,29 +13,28 @@ previous one as it was.
 from __future__ import annotations
 
 import dataclasses
-import datetime
 import json
 import math
-import os
 import shutil
-import tempfile
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ... import __version__, metrics
-from ..._io import atomic_write_text, check_replaceable, folder_lock, swap_in
+from ..._io import check_replaceable, folder_lock
 from ...sim.platform import compile_platform
-from ..runfiles import RUN_FORMAT, check_fingerprint, digest, scan_runs
+from ..runs.publish import MANIFEST, publish
+from ..runs.runfiles import RUN_FORMAT, check_fingerprint, digest, scan_runs
+from ..runs.runner import Executor, run_pending
 from . import conditions as cd
 from . import controllers as ct
 from . import runner
 
-__all__ = ["MANIFEST", "METRICS", "RealismSettings", "aggregate", "run_study"]
+__all__ = ["METRICS", "RealismSettings", "aggregate", "run_study"]
 
-MANIFEST = "MANIFEST.json"
 STUDY_FORMAT = 1
 # the metrics summarised over a cell's runs (median, quartiles, min, max)
 METRICS = (
@@ -207,22 +206,6 @@ def aggregate(rows: list[dict], conds: list[cd.Condition], ents: list[ct.Entry])
     return cells
 
 
-def _stage(out: Path) -> Path:
-    """A staging folder beside ``out`` with the run files hard-linked (copied if need be)."""
-    stage = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.staging-"))
-    shutil.copy2(out / "realism-study.json", stage / "realism-study.json")
-    for sub in ("runs", "traces"):
-        (stage / sub).mkdir()
-        for p in sorted((out / sub).iterdir()) if (out / sub).is_dir() else ():
-            if p.name.startswith(".") or not p.is_file():
-                continue
-            try:
-                os.link(p, stage / sub / p.name)
-            except OSError:
-                shutil.copy2(p, stage / sub / p.name)
-    return stage
-
-
 def run_study(
     out: str | Path,
     settings: RealismSettings | None = None,
@@ -242,7 +225,7 @@ def run_study(
     settings : RealismSettings, optional
         Default the full study.
     scheduler, workers
-        As for :func:`fosmc.experiments.executors.map_tasks`.
+        As for :func:`fosmc.experiments.runs.executors.map_tasks`.
     restart : bool
         Discard the runs of ``out`` and start over.
     progress : callable, optional
@@ -281,27 +264,29 @@ def run_study(
         has_runs = any((out / "runs").glob("run-*.json"))
         check_fingerprint(out, "realism-study", cfg, has_runs, "runs")
         specs = runner.plan(conds, ents, st.seeds, st.seed)
-        counts = runner.run_specs(specs, ents, st.horizon, st.dt, st.t_w, out, fp,
-                                  scheduler=scheduler, workers=workers,
-                                  progress=progress)  # fmt: skip
+        (out / "traces").mkdir(parents=True, exist_ok=True)
+        job = partial(runner.job, entries={e.key: e for e in ents}, horizon=st.horizon, dt=st.dt,
+                      t_w=st.t_w, traces=out / "traces")  # fmt: skip
+        done = run_pending(job, specs, out, fp, Executor(scheduler, workers),
+                           keep=runner.KEEP, progress=progress)  # fmt: skip
+        counts = {"total": done.total, "done_before": done.done_before,
+                  "executed": done.executed, "skipped": done.failed}  # fmt: skip
         if log and counts["done_before"]:
             log(f"resumed: {counts['done_before']} of {counts['total']} runs were already done")
         good, _ = scan_runs(out, specs, fp)
         rows = [good[i] for i in sorted(good)]
         counts["platforms"] = sorted({str(r.get("platform", "unknown")) for r in rows})
         cells = aggregate(rows, conds, ents)
-        stage = _stage(out)
-        try:
-            result = write_report(stage, st, conds, ents, cells, counts, specs)
-            manifest = {"fosmc": __version__, "quick": st.is_quick, "fingerprint": fp,
-                        "platform": compile_platform(), "run_platforms": counts["platforms"],
-                        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-                        "files": sorted(p.name for p in stage.iterdir())}  # fmt: skip
-            atomic_write_text(stage / MANIFEST, json.dumps(manifest, indent=1) + "\n")
-            swap_in(stage, out)
-        except BaseException:
-            shutil.rmtree(stage, ignore_errors=True)
-            raise
+        manifest = {
+            "fosmc": __version__,
+            "quick": st.is_quick,
+            "fingerprint": fp,
+            "platform": compile_platform(),
+            "run_platforms": counts["platforms"],
+        }
+        result = publish(out, lambda stage: write_report(stage, st, conds, ents, cells, counts,
+                                                         specs),
+                         manifest, carry=("realism-study.json", "runs", "traces"))  # fmt: skip
     files = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
     result |= {"counts": counts, "cells": cells, "out": out, "files": files}
     return result

@@ -1,6 +1,6 @@
 """Each of the paper's claims, judged under each condition: still holds, or fails, and why.
 
-The comparative claims are those of :data:`fosmc.experiments.claims.COMPARATIVE`
+The comparative claims are those of :data:`fosmc.experiments.paper.claims.COMPARATIVE`
 ("A is better than B on the target"). Under a condition, each is judged twice
 with the same rule: with the tuned gains chosen for that claim on the fair
 fronts (the verdict), and with the paper's gains (beside it). The rule, on the
@@ -9,7 +9,7 @@ cells of :func:`.study.aggregate`:
 - if A diverged in a larger share of the runs than B, the claim **fails**; if
   B did, it **holds** (a controller that diverges tracks nothing);
 - otherwise the medians of the target over the runs are compared: it
-  **holds** if A's is lower by more than :data:`fosmc.experiments.claims.TIE`
+  **holds** if A's is lower by more than :data:`fosmc.experiments.paper.claims.TIE`
   (10 %), and **fails** if not (equal within 10 %, or B lower).
 
 The gains are fixed: a condition can move a controller off the budget at
@@ -18,13 +18,13 @@ chattering of both so that this is visible.
 
 "No drift of the adaptive estimates" (Figures 11-12) holds if the growth of
 every l̂ over the second half is at most
-:data:`fosmc.experiments.claims_single.DRIFT` of its final value, in every run.
+:data:`fosmc.experiments.paper.one_controller_claims.DRIFT` of its final value, in every run.
 """
 
 from __future__ import annotations
 
-from ..claims import COMPARATIVE, NAMES, TIE, UNITS
-from ..claims_single import DRIFT
+from ..paper.claims import COMPARATIVE, NAMES, TIE, UNITS
+from ..paper.one_controller_claims import DRIFT
 from . import controllers as ct
 
 __all__ = ["FAILS", "HOLDS", "NOT_RUN", "claim_verdicts"]

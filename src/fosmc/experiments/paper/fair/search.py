@@ -1,0 +1,267 @@
+"""Fair tuning: every compared controller searched with the same sampler, budget and objectives.
+
+A comparison of two controllers is only as fair as the tuning of each. Here
+every controller of a case gets
+
+- the same three objectives, all minimised (:data:`fosmc.metrics.OBJECTIVES`):
+  the steady RMS error (mean over joints, window [T_w, T]), the peak torque
+  after start-up (max over joints, [T_w, T]) and the steady chattering index
+  (mean over joints, [T_w, T]);
+- the same sampler (Optuna's NSGA-II, the same population and seed rule),
+  the same number of trials, and a search box of comparable breadth (two to
+  three decades on every gain, log-uniform, around its published or shipped
+  value, which is enqueued as the first trial);
+- the same plant (the AKB PUMA 560), the same case of the paper, horizon,
+  step and control period.
+
+The result is a Pareto front per controller and per case. The search is run
+for ``2 N`` trials and the front of the first ``N`` is kept beside it, so
+that convergence can be shown: :func:`front_shift` measures how far the
+doubled budget moved the front.
+
+``fosmc tune --fair`` runs it and writes one JSON file per case with the
+fronts, the chosen gains and their provenance (command, seed, budget, date);
+the shipped files in ``fosmc/experiments/paper/fair/data/`` are read by
+``fosmc reproduce``, which does not search again.
+
+Modules
+-------
+:mod:`fosmc.experiments.paper.fair.space`
+    The compared controllers, the searched gains and their mapping to a controller.
+:mod:`fosmc.experiments.paper.fair.study`
+    :class:`FairSettings`, :func:`evaluate` and :func:`run_study` (one study).
+:mod:`fosmc.experiments.paper.fair.fronts`
+    Pareto fronts, hypervolume, convergence (:func:`front_shift`), choice on a front.
+This module runs the whole job (:func:`tune_fair`) and reads its data
+(:func:`load_fair`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import json
+import sys
+import time
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from .... import __version__
+from ...._io import atomic_write_text
+from ...runs.runner import Executor
+from ..published import PAPER_RMS
+from .fronts import (
+    feasible,
+    front,
+    front_shift,
+    nearest_to,
+    within_budget,
+)
+from .space import CASES, PROPOSED, SPACES
+from .study import FairSettings, run_study
+
+__all__ = ["load_fair", "summarize_case", "tune_fair"]
+
+
+# --- the whole job ----------------------------------------------------------------------------
+def _study_job(name: str, case: int, settings: FairSettings,
+               quiet: bool) -> tuple[str, int, list[dict], float]:  # fmt: skip
+    """One study (a controller on a case), sequential: its records and its seconds."""
+    t0 = time.perf_counter()
+    step = max(1, settings.trials // 4)
+
+    def progress(done, total):
+        if done % step == 0 or done == total:
+            print(f"  case {case} {name}: {done}/{total} trials", flush=True)
+
+    recs = run_study(name, case, settings, progress=None if quiet else progress)
+    return name, case, recs, time.perf_counter() - t0
+
+
+def _slim(r: dict) -> dict:
+    """A trial record without the divergence message (every metric in every window is kept)."""
+    m = {k: v for k, v in r["metrics"].items() if k != "reason"}
+    return {"trial": r["trial"], "params": r["params"], "metrics": m}
+
+
+def summarize_case(
+    case: int, studies: dict[str, list[dict]], settings: FairSettings, budget_tol: float = 0.1
+) -> dict:
+    """The data of one case: fronts after N and 2 N trials, convergence, chosen gains.
+
+    Parameters
+    ----------
+    case : {1, 2}
+        The paper's case.
+    studies : dict
+        Controller name -> its trial records (2 N of them).
+    settings : FairSettings
+        The settings the studies ran with.
+    budget_tol : float
+        Slack on the budget when choosing the gains, relative.
+
+    Returns
+    -------
+    dict
+        JSON-ready: ``fronts`` (per controller, the 2 N front), ``fronts_n``
+        (the front of the first N), ``convergence`` (:func:`front_shift`),
+        ``budget`` (the steady peak torque and chattering of the proposed
+        method's ``.paper()`` gains), ``chosen`` (per controller, the front point
+        of least steady RMS within that budget, or None), ``paper`` (the
+        ``.paper()`` trial of each), ``nearest_paper_rms`` (for the controllers
+        with a published RMS row, the five trials nearest to it).
+    """
+    n = settings.trials
+    out: dict[str, Any] = {
+        "case": case,
+        "fronts": {},
+        "fronts_n": {},
+        "convergence": {},
+        "chosen": {},
+        "paper": {},
+        "nearest_paper_rms": {},
+    }
+    proposed_paper = studies[PROPOSED[case]][0]["metrics"]
+    budget = {
+        "peak_tau_steady": proposed_paper["peak_tau_steady"],
+        "chattering_steady": proposed_paper["chattering_steady"],
+        "tol": budget_tol,
+    }
+    out["budget"] = budget
+    for name, recs in studies.items():
+        late, early = front(recs), front(recs[:n])
+        out["fronts"][name] = [_slim(r) for r in late]
+        out["fronts_n"][name] = [_slim(r) for r in early]
+        out["convergence"][name] = front_shift(recs[:n], recs)
+        pick = within_budget(
+            late, budget["peak_tau_steady"], budget["chattering_steady"], budget_tol
+        )
+        out["chosen"][name] = None if pick is None else _slim(pick)
+        out["paper"][name] = _slim(recs[0])
+        out["n_diverged"] = out.get("n_diverged", {}) | {
+            name: sum(r["metrics"].get("status") != "ok" for r in recs)
+        }
+        out["n_over_startup_cap"] = out.get("n_over_startup_cap", {}) | {
+            name: sum(r["metrics"].get("status") == "ok" and not feasible(r) for r in recs)
+        }
+        out["startup_cap"] = recs[0]["metrics"].get("startup_cap")
+        if case == 2 and name in PAPER_RMS:
+            out["nearest_paper_rms"][name] = [
+                _slim(r) for r in nearest_to(recs, PAPER_RMS[name])[:5]
+            ]
+    return out
+
+
+def tune_fair(
+    out: str | Path,
+    settings: FairSettings | None = None,
+    *,
+    cases: tuple[int, ...] = (1, 2),
+    workers: int | None = 1,
+    scheduler: str | None = None,
+    quiet: bool = False,
+) -> dict[int, Path]:
+    """Run every study of the fair search and write ``fair_case<k>.json`` into ``out``.
+
+    Parameters
+    ----------
+    out : path
+        Output folder (created).
+    settings : FairSettings, optional
+        Default ``FairSettings()``: N = 400 trials per controller and case, run to 2 N.
+    cases : tuple of int
+        The paper's cases to search.
+    workers : int, optional
+        Processes of the pool or of a Dask LocalCluster; each runs whole studies
+        (one study is sequential, so the result depends neither on ``workers``
+        nor on ``scheduler``).
+    scheduler : None, "serial", "local" or "tcp://host:port"
+        Where the studies run (:class:`~fosmc.experiments.runs.Executor`);
+        ``workers`` does not apply to a remote cluster.
+    quiet : bool
+        No progress lines.
+
+    Returns
+    -------
+    dict
+        Case -> the written file.
+    """
+    st = FairSettings() if settings is None else settings
+    executor = Executor(scheduler, workers, batch_size=1)
+    for c in cases:
+        if c not in CASES:
+            raise ValueError(f"case must be 1 or 2, got {c!r}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = [(name, c, st, quiet) for c in cases for name in CASES[c]]
+    t0 = time.perf_counter()
+    done: dict[tuple[str, int], tuple] = {}
+    executor.map(_study_job, jobs, lambda r: done.__setitem__((r[0], r[1]), r))
+    results = [done[(name, c)] for name, c, _, _ in jobs]  # in the plan's order
+    wall = time.perf_counter() - t0
+    written = {}
+    for c in cases:
+        studies = {name: recs for name, cc, recs, _ in results if cc == c}
+        data = summarize_case(c, studies, st)
+        data["provenance"] = {
+            "command": "fosmc " + " ".join(sys.argv[1:])
+            if sys.argv[0].endswith("fosmc")
+            else "fosmc.experiments.paper.fair.tune_fair",
+            "settings": dataclasses.asdict(st),
+            "sampler": f"optuna NSGAIISampler(population_size={st.population}), "
+            "seed = settings.seed + 100 case + index of the controller in SPACES",
+            "budget_trials": {"N": st.trials, "2N": 2 * st.trials},
+            "spaces": {
+                name: {k: dataclasses.asdict(p) for k, p in SPACES[name].items()}
+                for name in CASES[c]
+            },
+            "date": datetime.date.today().isoformat(),
+            "fosmc": __version__,
+            "seconds": {name: round(s, 1) for name, cc, _, s in results if cc == c},
+            "wall_seconds_all_cases": round(wall, 1),
+            "workers": workers,
+            "scheduler": scheduler or "pool",
+        }
+        path = out / f"fair_case{c}.json"
+        atomic_write_text(path, json.dumps(data, indent=1, allow_nan=True) + "\n")
+        written[c] = path
+    return written
+
+
+def load_fair(case: int, path: str | Path | None = None) -> dict:
+    """The fair-search data of Case ``case``: the shipped file, or ``path``.
+
+    Parameters
+    ----------
+    case : {1, 2}
+        The paper's case.
+    path : path, optional
+        A ``fair_case<k>.json`` written by :func:`tune_fair`; default the one
+        shipped in ``fosmc/experiments/data``.
+
+    Returns
+    -------
+    dict
+        The study's data: ``case``, ``fronts``, ``chosen``, ``budget`` and ``provenance``
+        (checked to be there).
+    """
+    if case not in CASES:
+        raise ValueError(f"case must be 1 or 2, got {case!r}")
+    if path is None:
+        text = resources.files("fosmc.experiments.paper.fair").joinpath(
+            f"data/fair_case{case}.json"
+        )
+        data = json.loads(text.read_text(encoding="utf-8"))
+    else:
+        p = Path(path)
+        try:
+            data = json.loads(p.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ValueError(f"{p}: cannot read fair-search data ({exc})") from None
+    for key in ("case", "fronts", "chosen", "budget", "provenance"):
+        if key not in data:
+            raise ValueError(f"fair-search data of case {case} lacks {key!r}")
+    if data["case"] != case:
+        raise ValueError(f"fair-search data is for case {data['case']}, not {case}")
+    return data

@@ -1,0 +1,207 @@
+"""One study of the fair search: its settings, the evaluation of a trial, the NSGA-II run.
+
+:class:`FairSettings` holds the budget, seed and simulation settings;
+:func:`evaluate` simulates one controller on a case of the paper;
+:func:`run_study` runs the NSGA-II search of one controller on one case, every
+trial bounded by :func:`startup_cap` in its start-up peak torque.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from typing import Any
+
+from .... import control, metrics, robots, scenarios
+from ....sim import SimulationDiverged
+from ....simulation import simulate
+from .fronts import _objectives
+from .space import PROPOSED, SPACES, build_controller, paper_params
+
+__all__ = ["STARTUP_SLACK", "FairSettings", "evaluate", "run_study", "startup_cap"]
+
+# The start-up torque is no objective (its one-sample impulse at t = 0 is an artifact of the
+# singular RL term), but it is bounded: no gains may use more start-up torque than the
+# proposed method's paper gains do, plus this slack.
+STARTUP_SLACK = 0.1
+
+
+@dataclasses.dataclass(frozen=True)
+class FairSettings:
+    """Settings of the fair search.
+
+    Parameters
+    ----------
+    horizon, dt, control_dt : float
+        Simulated time, plant step and control period, s (those of ``fosmc reproduce``).
+    t_w : float
+        End of the start-up window, s; the objectives are taken over [t_w, horizon].
+    trials : int
+        N, the budget of each controller; the search runs 2 N trials and keeps the
+        front of the first N to show convergence.
+    population : int
+        NSGA-II population size.
+    seed : int
+        Base seed; each (case, controller) study gets ``seed + 100 case + index``.
+    tolerance : float
+        Relative move of the front's hypervolume (log space) accepted as converged.
+    startup_cap : float, optional
+        Bound on the start-up peak torque (window [0, t_w)), N m, for every trial
+        (a constraint of NSGA-II). Default: (1 + :data:`STARTUP_SLACK`) times the
+        start-up peak of the proposed method's ``.paper()`` gains in that case.
+    """
+
+    horizon: float = 20.0
+    dt: float = 1e-4
+    control_dt: float = 1e-3
+    t_w: float = metrics.T_W
+    trials: int = 400
+    population: int = 40
+    seed: int = 0
+    tolerance: float = 0.05
+    startup_cap: float | None = None
+
+    def __post_init__(self) -> None:
+        for k in ("horizon", "dt", "control_dt", "t_w", "tolerance"):
+            v = getattr(self, k)
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, int | float)
+                or not math.isfinite(v)
+                or v <= 0
+            ):
+                raise ValueError(f"{k} must be a finite number > 0, got {v!r}")
+        for k in ("trials", "population"):
+            v = getattr(self, k)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 2:
+                raise ValueError(f"{k} must be an integer >= 2, got {v!r}")
+        cap = self.startup_cap
+        if cap is not None and (isinstance(cap, bool) or not cap > 0 or not math.isfinite(cap)):
+            raise ValueError(f"startup_cap must be a finite number > 0, got {cap!r}")
+        if not self.t_w < self.horizon:
+            raise ValueError(f"t_w must be below the horizon {self.horizon:g}, got {self.t_w!r}")
+
+
+def evaluate(
+    ctrl: control.Controller,
+    case: int,
+    *,
+    horizon: float = 20.0,
+    dt: float = 1e-4,
+    control_dt: float = 1e-3,
+    t_w: float = metrics.T_W,
+    scenario: scenarios.Scenario | None = None,
+) -> dict[str, Any]:
+    """Simulate ``ctrl`` on Case ``case`` and return :func:`fosmc.metrics.summary` and a status.
+
+    Parameters
+    ----------
+    ctrl : Controller
+        Gains and law.
+    case : {1, 2}
+        The paper's case.
+    horizon, dt, control_dt : float
+        Simulated time, plant step and control period, s.
+    t_w : float
+        End of the start-up window, s.
+    scenario : Scenario, optional
+        Replaces ``paper_case(case, horizon)`` (a reading with another q(0), say).
+
+    Returns
+    -------
+    dict
+        ``status`` ("ok" or "diverged"), the summary metrics (NaN if diverged),
+        and, for adaptive controllers, ``l_hat_final``.
+    """
+    sc = scenarios.paper_case(case, horizon) if scenario is None else scenario
+    try:
+        res = simulate(robots.Puma560(), ctrl, sc, dt=dt, control_dt=control_dt)
+    except SimulationDiverged as exc:
+        return {"status": "diverged", "reason": str(exc)}
+    out: dict[str, Any] = {"status": "ok", **metrics.summary(res, t_w)}
+    out["l_hat_final"] = [float(v) for v in res.adaptive[-1]]
+    return out
+
+
+def run_study(
+    name: str,
+    case: int,
+    settings: FairSettings,
+    *,
+    n_trials: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[dict]:
+    """Run one NSGA-II study of ``name`` on Case ``case``; return every trial's record.
+
+    Parameters
+    ----------
+    name : str
+        A controller of :data:`SPACES`.
+    case : {1, 2}
+        The paper's case.
+    settings : FairSettings
+        Budget, seed and simulation settings.
+    n_trials : int, optional
+        Number of trials; default ``2 * settings.trials``.
+    progress : callable, optional
+        Called as ``progress(done, total)`` after each trial.
+
+    Returns
+    -------
+    list of dict
+        ``{"trial", "params", "metrics"}`` in trial order. The first trial is
+        ``.paper()`` (clipped into the box).
+    """
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    total = 2 * settings.trials if n_trials is None else int(n_trials)
+    seed = settings.seed + 100 * case + list(SPACES).index(name)
+    sampler = optuna.samplers.NSGAIISampler(population_size=settings.population, seed=seed)
+    study = optuna.create_study(directions=["minimize"] * 3, sampler=sampler)
+    study.enqueue_trial(paper_params(name))
+    space = SPACES[name]
+    records: list[dict] = []
+    sim = {"horizon": settings.horizon, "dt": settings.dt, "control_dt": settings.control_dt,
+           "t_w": settings.t_w}  # fmt: skip
+    cap = startup_cap(case, settings)
+
+    def objective(trial):
+        params = {k: trial.suggest_float(k, p.lo, p.hi, log=p.log) for k, p in space.items()}
+        m = evaluate(build_controller(name, params), case, **sim)
+        m["startup_cap"] = cap
+        records.append({"trial": trial.number, "params": params, "metrics": m})
+        excess = m["peak_tau_startup"] - cap if m["status"] == "ok" else 1e9
+        trial.set_constraint("startup_peak", excess)
+        if progress is not None:
+            progress(len(records), total)
+        return _objectives(m)
+
+    study.optimize(objective, n_trials=total)
+    return records
+
+
+def startup_cap(case: int, settings: FairSettings) -> float:
+    """The bound on the start-up peak torque of every trial of Case ``case``, N m.
+
+    Parameters
+    ----------
+    case : {1, 2}
+        The paper's case.
+    settings : FairSettings
+        Its ``startup_cap``, if set, is returned; otherwise (1 + :data:`STARTUP_SLACK`)
+        times the start-up peak of ``PROPOSED[case]``'s paper gains.
+
+    Returns
+    -------
+    float
+        The cap on the start-up peak torque, N m.
+    """
+    if settings.startup_cap is not None:
+        return float(settings.startup_cap)
+    m = evaluate(control.get(PROPOSED[case]).paper(), case, horizon=settings.horizon,
+                 dt=settings.dt, control_dt=settings.control_dt, t_w=settings.t_w)  # fmt: skip
+    if m["status"] != "ok":
+        raise RuntimeError(f"the paper gains of {PROPOSED[case]} diverge on Case {case}")
+    return (1.0 + STARTUP_SLACK) * m["peak_tau_startup"]

@@ -1,0 +1,80 @@
+"""The shipped fair-search data: it loads, it is what it says, and its gains reproduce it."""
+
+import numpy as np
+import pytest
+
+from fosmc import metrics
+from fosmc.experiments.paper import claims, fair
+
+DATA = {c: fair.load_fair(c) for c in (1, 2)}
+
+# The shipped metrics were computed on one CPU; the loop is compiled for the host with fast-math
+# contraction, so another CPU rounds differently, and a closed loop with a switching law carries
+# that difference along. Measured spreads of these very metrics across compile targets: 5e-5
+# relative (ATDENTSM's steady RMS, 1.05289e-7 against 1.05284e-7 on an AVX-512 znver5 target),
+# 1.0e-8 (AFoFxNTSM's steady chattering on an AMD EPYC here); docs/speed.md, "Reproducibility
+# and rounding". The bound is 20 times the largest. It still fails on a wrong gain: δ1 of the
+# AFoFxNTSM point of the Case 2 RMS claim 1 % off moves its steady RMS by 1.9 %, its whole-run RMS
+# by 0.23 % and its start-up chattering by 8.5 % (measured).
+CROSS_TARGET_REL = 1e-3
+
+
+@pytest.mark.parametrize("case", [1, 2])
+def test_provenance_says_how_to_regenerate_it(case):
+    p = DATA[case]["provenance"]
+    assert p["command"].startswith("fosmc tune --fair")
+    assert p["budget_trials"]["2N"] == 2 * p["budget_trials"]["N"]
+    assert {"seed", "horizon", "dt", "control_dt", "t_w", "trials"} <= set(p["settings"])
+    assert set(p["spaces"]) == set(fair.CASES[case])
+    assert p["date"].count("-") == 2
+
+
+@pytest.mark.parametrize("case", [1, 2])
+def test_fronts_are_non_dominated_and_feasible(case):
+    for name, front in DATA[case]["fronts"].items():
+        assert front, name
+        pts = np.array([[r["metrics"][k] for k in metrics.OBJECTIVES] for r in front])
+        assert fair.pareto_mask(pts).all(), name
+        assert all(fair.feasible(r) for r in front), name
+        # the N front comes from the first N trials
+        n = DATA[case]["provenance"]["budget_trials"]["N"]
+        assert all(r["trial"] < n for r in DATA[case]["fronts_n"][name])
+
+
+def _shipped_points():
+    """The paper/start gains and the chosen gains of every claim, with recorded metrics."""
+    out = []
+    for case, d in DATA.items():
+        for name, rec in d["paper"].items():
+            out.append((case, name, rec, f"case{case}-{name}-start"))
+    for spec in claims.COMPARATIVE:
+        d = DATA[spec.case]
+        budget = {k: claims._value(d["paper"][spec.a], k) for k in spec.constrained}
+        for name in (spec.a, spec.b):
+            rec = claims.choose(d["fronts"][name], spec, budget)
+            if rec is not None:
+                out.append((spec.case, name, rec, f"{spec.key}-{name}"))
+    return out
+
+
+@pytest.mark.parametrize("case,name,rec", [p[:3] for p in _shipped_points()],
+                         ids=[p[3] for p in _shipped_points()])  # fmt: skip
+def test_shipped_gains_reproduce_their_recorded_metrics(case, name, rec):
+    st = DATA[case]["provenance"]["settings"]
+    got = fair.evaluate(fair.build_controller(name, rec["params"]), case, horizon=st["horizon"],
+                        dt=st["dt"], control_dt=st["control_dt"], t_w=st["t_w"])  # fmt: skip
+    want = rec["metrics"]
+    assert got["status"] == want["status"] == "ok"
+    for k, v in want.items():
+        if isinstance(v, float) and k != "startup_cap":
+            assert got[k] == pytest.approx(v, rel=CROSS_TARGET_REL, abs=1e-300), k
+
+
+def test_atdentsm_paper_is_the_fair_choice_of_the_case_2_rms_claim():
+    from fosmc import control
+
+    spec = next(s for s in claims.COMPARATIVE if s.key == "rms_case2")
+    d = DATA[2]
+    budget = {k: claims._value(d["paper"][spec.a], k) for k in spec.constrained}
+    rec = claims.choose(d["fronts"]["ATDENTSM"], spec, budget)
+    assert fair.build_controller("ATDENTSM", rec["params"]) == control.ATDENTSM.paper()
