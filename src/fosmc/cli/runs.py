@@ -12,10 +12,24 @@ import numpy as np
 from .. import fractional as fr
 from ..simulation import ENGINES
 
+# Bytes per sample of the check of ``fosmc soe`` (the signal, the output, the full-memory
+# reference and its FFT workspace): measured 200 B (a peak of 349 MB at 1e6 samples, 150 MB of
+# it the imports), rounded up.
+SOE_BYTES_PER_SAMPLE = 256
+
 
 def _cmd_soe(args: argparse.Namespace) -> int:
+    from ..sim.memory import format_bytes, memory_limit
+
     op = fr.StreamingOperator(args.order, args.dt, "soe", horizon=args.horizon, tol=args.tol)
     n = round(args.horizon / args.dt)
+    limit, source = memory_limit()
+    if n * SOE_BYTES_PER_SAMPLE > limit:  # refused before anything is allocated
+        raise ValueError(f"--horizon {args.horizon:g} s at --dt {args.dt:g} s is {n:.3g} steps, "
+                         f"whose check against the full-memory operator needs about "
+                         f"{format_bytes(n * SOE_BYTES_PER_SAMPLE)}, more than the "
+                         f"{format_bytes(limit)} one run may take ({source}); shorten the "
+                         "horizon or raise --dt")  # fmt: skip
     t = np.arange(n) * args.dt
     x = np.sin(2 * np.pi * t / 10.0) + 0.5  # a period-10 s test signal, like the paper's q_d
     op.run(x[:2])  # load or compile the kernel, then start over

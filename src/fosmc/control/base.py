@@ -10,7 +10,9 @@ from __future__ import annotations
 import dataclasses
 from typing import Any, ClassVar, TypeVar
 
-from .._validation import check_range
+import numpy as np
+
+from .._validation import check_range, check_real_array
 from ..law import ControllerKernel
 from .runtime import Runtime
 
@@ -64,14 +66,30 @@ def get(name: str) -> type[Controller]:
         ) from None
 
 
+class _Gains(type):
+    """The controllers' metaclass: an unknown gain keyword is refused with the valid gains."""
+
+    def __call__(cls, *args: Any, **kwargs: Any) -> Any:
+        if dataclasses.is_dataclass(cls):
+            names = [f.name for f in dataclasses.fields(cls) if f.init]
+            unknown = [k for k in kwargs if k not in names]
+            if unknown:
+                raise TypeError(f"{cls.__name__} has no gain {unknown[0]!r}; its gains are "
+                                f"{', '.join(names)}")  # fmt: skip
+        return super().__call__(*args, **kwargs)
+
+
 @dataclasses.dataclass(frozen=True)
-class Controller:
+class Controller(metaclass=_Gains):
     """Base of the controllers: a frozen dataclass of gains plus one compiled law.
 
     Subclasses declare ``name``, the gain fields, and ``RANGES``, a mapping
     from field name to ``(lo, hi, lo_open, hi_open)``; ``__post_init__``
     validates every field against it, so a bad gain raises a ``ValueError``
-    that names the gain, its value and the range. They implement
+    that names the gain, its value and the range (a bool or a string, a
+    ``TypeError``). A gain whose default is a tuple (``l_hat0``, ``mbar``)
+    must hold real numbers (no bools, strings or None), and an unknown
+    keyword is refused with the list of the gains. They implement
     :meth:`_lower`; :meth:`lower` checks what it returns.
     """
 
@@ -84,6 +102,13 @@ class Controller:
                 lo, hi, lo_open, hi_open = self.RANGES[f.name]
                 check_range(f.name, getattr(self, f.name), lo, hi, lo_open=lo_open,
                             hi_open=hi_open)  # fmt: skip
+            elif isinstance(f.default, tuple):  # a vector of gains: real numbers, named
+                v = getattr(self, f.name)
+                check_real_array(f.name, v)
+                if isinstance(v, (list, tuple)) and any(
+                    isinstance(x, (bool, np.bool_)) for x in v
+                ):  # np.asarray((True, 0.0)) would be a float array
+                    raise TypeError(f"{f.name} must hold real numbers, got a bool in {v!r}")
 
     def replace(self, **changes: Any) -> Controller:
         """A copy with some gains changed (validated again).

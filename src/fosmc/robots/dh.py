@@ -129,6 +129,18 @@ class DHRobot(RecursiveModel):
         self.armature = np.array([lk.gear_ratio**2 * lk.motor_inertia for lk in L])
         if np.any(self.masses < 0):
             raise ValueError(f"link masses must be >= 0, got {self.masses}")
+        for k, (lk, inertia) in enumerate(zip(L, self.inertias, strict=True)):
+            if not np.all(np.isfinite(inertia)) or not np.allclose(inertia, inertia.T):
+                raise ValueError(f"link {k}'s inertia must be a finite symmetric tensor, got "
+                                 f"{lk.inertia!r}")  # fmt: skip
+            low = float(np.linalg.eigvalsh(inertia).min())
+            if low < -1e-12 * max(1.0, float(np.abs(inertia).max())):
+                raise ValueError(f"link {k}'s inertia must be positive semi-definite (the mass "
+                                 f"matrix would be indefinite): its least principal moment is "
+                                 f"{low:.3g} kg m², from {lk.inertia!r}")  # fmt: skip
+            if not (np.isfinite(lk.motor_inertia) and lk.motor_inertia >= 0):
+                raise ValueError(f"link {k}'s motor_inertia must be >= 0, got "
+                                 f"{lk.motor_inertia!r}")  # fmt: skip
 
     @property
     def arrays(self) -> tuple[np.ndarray, ...]:

@@ -144,6 +144,27 @@ class Puma560(Manipulator):
         self.gravity_terms = _vector("gravity_terms", gravity_terms, AKB_GRAVITY)
         super().__init__(viscous, coulomb)
         self.constants = np.concatenate([self.inertia_constants, self.motor_inertia])
+        self._check_positive_definite()
+
+    def _check_positive_definite(self) -> None:
+        """Refuse constants whose M(q) is not positive definite (a plant no physics allows).
+
+        AKB's constants have signs of their own (I8 < 0), so each is not checked
+        alone; M(q) depends on q2 and q3 only, and is checked on a 16 x 16 grid of
+        them (its entries are trigonometric polynomials of degree 2).
+        """
+        if np.any(self.motor_inertia < 0):
+            raise ValueError(f"motor_inertia must be >= 0 (kg m²), got {self.motor_inertia}")
+        g = np.linspace(0.0, 2 * np.pi, 16, endpoint=False)
+        q2, q3 = np.meshgrid(g, g, indexing="ij")
+        q = np.stack([np.zeros_like(q2), q2, q3], -1).reshape(-1, 3)
+        low = np.linalg.eigvalsh(self.mass_matrix(q)).min(axis=1)
+        if not np.all(low > 0):  # NaN fails too
+            k = int(np.argmin(low))
+            raise ValueError(f"the inertia constants give a mass matrix that is not positive "
+                             f"definite: at q = {np.round(q[k], 3)} its least eigenvalue is "
+                             f"{low[k]:.3g} kg m² (check their signs and magnitudes against "
+                             "AKB Table A1)")  # fmt: skip
 
     @staticmethod
     def corke(n_dof: int = 3):

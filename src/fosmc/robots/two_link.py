@@ -143,6 +143,10 @@ class TwoLinkPlanar(Manipulator):
         self.lc2 = l2 / 2 if lc2 is None else lc2
         self.I1 = m1 * l1**2 / 12 if I1 is None else I1
         self.I2 = m2 * l2**2 / 12 if I2 is None else I2
+        for name, v in (("I1", self.I1), ("I2", self.I2), ("lc1", self.lc1), ("lc2", self.lc2)):
+            if isinstance(v, (bool, np.bool_)) or not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must lie in [0, inf) (an inertia or a length), got "
+                                 f"{v!r}")  # fmt: skip
         super().__init__(viscous, coulomb)
         self._t1 = m1 * self.lc1**2 + m2 * (l1**2 + self.lc2**2) + self.I1 + self.I2
         self._t2 = m2 * l1 * self.lc2
