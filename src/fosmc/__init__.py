@@ -5,6 +5,8 @@ Public surface: :func:`simulate` with its settings (:class:`Drive`, :class:`Boun
 ``fractional``, ``robots``, ``control``, ``scenarios``, ``metrics`` and ``theory``.
 """
 
+# First: numba's environment (NUMBA_NUM_THREADS, cache folders), before numba compiles a kernel.
+from . import _numba_env  # noqa: F401, I001
 from . import control, fractional, metrics, robots, scenarios, theory
 from ._extras import MissingExtraError
 from .sim import Bounds, Drive, Sensor, SimulationDiverged, SimulationResult, load

@@ -106,10 +106,14 @@ def check_real_array(name: str, x: object) -> np.ndarray:
     """Return ``x`` as a float64 array, or raise if it does not hold real numbers.
 
     Integers and floats are accepted. Complex values (whose imaginary part a
-    cast to float would drop), booleans, strings and Python objects raise a
+    cast to float would drop), booleans, strings, Python objects and masked
+    arrays (whose mask a cast would drop) raise a
     ``TypeError`` that names the parameter and the dtype; a ragged nested list
     raises a ``ValueError``. Values are not checked for finiteness here.
     """
+    if isinstance(x, np.ma.MaskedArray):  # np.asarray would drop the mask in silence
+        raise TypeError(f"{name} must be a plain array, got a masked array (fill it first: "
+                        "x.filled(value))")  # fmt: skip
     if isinstance(x, np.ndarray):
         arr = x
     else:

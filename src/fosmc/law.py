@@ -31,6 +31,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from ._numba_env import require_jit
 from ._validation import check_finite_array, check_type
 
 __all__ = ["ControllerKernel", "LawOps", "check_controller", "lowered"]
@@ -126,6 +127,7 @@ class ControllerKernel(NamedTuple):
             If a value is not finite, or ``adapt`` is not 1-D.
         """
         where = f"{name} (lowered for {n_dof} joints)"
+        require_jit(f"{name}'s compiled law")
         if not hasattr(self.law, "py_func"):
             raise TypeError(f"{where}: law must be a numba-compiled function, got {self.law!r}")
         gains = _checked_gains(self.gains, name)

@@ -32,6 +32,7 @@ from numba.extending import is_jitted
 
 from ._inline import allocation_free
 from ._kernel_params import ParamSpec, param_spec, register_params
+from ._numba_env import require_jit
 from ._validation import check_finite_array, check_positive, check_type
 
 __all__ = [
@@ -184,6 +185,7 @@ class Scenario:
     name: str = "scenario"
 
     def __post_init__(self) -> None:
+        require_jit("a scenario (its compiled reference and disturbance)")
         for role in ("reference", "external"):
             f = getattr(self, role)
             if not is_jitted(f):

@@ -45,6 +45,7 @@ Errors are reported on one line, with a non-zero exit status and no traceback.
 from __future__ import annotations
 
 import argparse
+import codecs
 import sys
 
 from .. import __version__
@@ -75,6 +76,57 @@ def build_parser() -> argparse.ArgumentParser:
     cache.add_parsers(sub)
     ros2.add_parsers(sub)
     return p
+
+
+# What a stream that cannot encode them (LC_ALL=C without UTF-8 mode, PYTHONIOENCODING=ascii)
+# prints for the symbols fosmc's output uses; any other character is written as \uXXXX.
+_ASCII = {"Ξ": "Xi", "ξ": "xi", "τ": "tau", "µ": "u", "μ": "u", "σ": "sigma", "π": "pi",
+          "α": "alpha", "β": "beta", "γ": "gamma", "δ": "delta", "ε": "eps", "ζ": "zeta",
+          "ι": "iota", "λ": "lambda", "ω": "omega", "θ": "theta", "φ": "phi", "Δ": "Delta",
+          "—": "--", "–": "-", "≤": "<=", "≥": ">=", "≈": "~", "±": "+/-", "×": "x", "·": "*",
+          "→": "->", "…": "...", "’": "'", "‘": "'", "“": '"', "”": '"', "²": "^2", "³": "^3",
+          "°": " deg", "√": "sqrt", "∞": "inf", "\u0307": "dot", "\u0302": "hat"}  # fmt: skip
+
+
+def _to_ascii(exc: UnicodeError) -> tuple[bytes, int]:
+    """The codec error handler of :func:`_printable`: a spelling, or ``\\uXXXX``.
+
+    A lone surrogate U+DC80-U+DCFF stands for a byte that the locale could not
+    decode (a path's, in ``sys.argv``): the byte itself is written back.
+    """
+    if not isinstance(exc, UnicodeEncodeError):
+        raise exc
+    out = []
+    for c in exc.object[exc.start : exc.end]:
+        if 0xDC80 <= ord(c) <= 0xDCFF:
+            out.append(bytes([ord(c) - 0xDC00]))
+        else:
+            out.append(_ASCII.get(c, c.encode("ascii", "backslashreplace").decode()).encode())
+    return b"".join(out), exc.end
+
+
+codecs.register_error("fosmc.ascii", _to_ascii)
+
+
+def _printable() -> None:
+    """Make stdout and stderr write what their encoding cannot as ASCII, not a codec error.
+
+    Under ``LC_ALL=C`` (with Python's UTF-8 mode off) or ``PYTHONIOENCODING=ascii``
+    a print of "Ξ" or of a path with accents would end the command in a
+    ``UnicodeEncodeError``, after its work is written. A stream whose encoding
+    is not a UTF is reconfigured with the ``fosmc.ascii`` error handler.
+    """
+    for stream in (sys.stdout, sys.stderr):
+        enc = getattr(stream, "encoding", None) or "ascii"
+        try:
+            utf = codecs.lookup(enc).name.startswith("utf")
+        except LookupError:
+            utf = False
+        if not utf and hasattr(stream, "reconfigure"):
+            try:
+                stream.reconfigure(errors="fosmc.ascii")
+            except (ValueError, OSError):  # a closed or detached stream: leave it
+                pass
 
 
 def _caused_by_interrupt(exc: BaseException) -> bool:
@@ -121,6 +173,7 @@ def main(argv: list[str] | None = None) -> int:
     import os
     import warnings
 
+    _printable()
     parser = build_parser()
     given = list(sys.argv[1:] if argv is None else argv)
     argv, i = [], 0

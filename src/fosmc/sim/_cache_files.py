@@ -10,45 +10,12 @@ from __future__ import annotations
 import dataclasses
 import os
 import shutil
-import stat
 import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-
-def unsafe(path: Path) -> str | None:
-    """Why the cache folder ``path`` must not be used, or None if it is fine (or absent).
-
-    A folder is refused if it is not a folder, is owned by another user, or
-    can be written by its group or by others: numba's cache files are pickles,
-    and loading one runs code.
-
-    Parameters
-    ----------
-    path : Path
-        The folder.
-
-    Returns
-    -------
-    str or None
-        The reason, or None.
-    """
-    try:
-        st = os.stat(path)  # the target, if path is a symbolic link
-    except FileNotFoundError:
-        return None
-    except OSError as exc:
-        return f"{path} cannot be examined: {exc.strerror}"
-    if not stat.S_ISDIR(st.st_mode):
-        return f"{path} is not a folder"
-    if hasattr(os, "geteuid") and st.st_uid != os.geteuid():
-        return f"{path} is owned by another user (uid {st.st_uid})"
-    if st.st_mode & 0o022:
-        who = " and ".join(w for w, bit in (("its group", 0o020), ("others", 0o002))
-                           if st.st_mode & bit)  # fmt: skip
-        return f"{path} is writable by {who} (mode {stat.S_IMODE(st.st_mode):o})"
-    return None
+from .._numba_env import unsafe
 
 
 def checked_dir(path: Path) -> str | None:

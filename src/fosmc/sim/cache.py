@@ -50,6 +50,7 @@ import sys
 import warnings
 from pathlib import Path
 
+from .._numba_env import unsafe
 from . import _cache_key, _template
 from ._cache_files import (
     CacheInfo,
@@ -59,7 +60,6 @@ from ._cache_files import (
     folder_info,
     guard_cache,
     prune,
-    unsafe,
     write_new,
 )
 from ._cache_key import dependencies, key_of
