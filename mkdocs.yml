@@ -90,6 +90,7 @@ nav:
       - Write your own controller: tutorials/controller.md
       - Monte Carlo, locally and on Dask: tutorials/monte-carlo.md
       - Tuning: tutorials/tuning.md
+      - Write a study of your own: tutorials/study.md
   - User guide:
       - Controllers and the closed loop: controllers.md
       - Robot models: robots.md

@@ -43,6 +43,9 @@ EXPECTED = {
                     r"^4 runs: 4 ok, 0 failed"],
     "tuning": [r"trials in tune/tune\.db", r"^4 trials", r"wrote tune/best_gains\.toml",
                r"^ +tuned +\d"],
+    "own_study": [r"^\| ε\(0\) \(rad\) \| seed \|", r"^4 runs now, 0 on the second call \(4 of 4",
+                  r"published: MANIFEST\.json, study\.json, study\.md",
+                  r"largest start-up torque: [\d.]+ N m"],
 }  # fmt: skip
 
 

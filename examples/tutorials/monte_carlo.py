@@ -19,9 +19,8 @@ import argparse
 import numpy as np
 from _options import parser
 
-from fosmc.experiments.sweep.config import Sweep
-from fosmc.experiments.sweep.study import run_sweep
-from fosmc.experiments.sweep.tables import read_rows, summarize
+from fosmc.experiments.runs import Executor
+from fosmc.experiments.sweep import Sweep, read_rows, run_sweep, summarize
 
 
 def options() -> argparse.Namespace:
@@ -49,19 +48,25 @@ def main() -> None:
 
     # 1. A process pool over the local cores. Each finished run is a file under runs/: run the
     # same call again after a crash or Ctrl-C and it resumes (restart=True starts over).
-    local = run_sweep(sw, args.out / "sweep-local", workers=2, restart=True)
+    local = run_sweep(sw, args.out / "sweep-local", restart=True, executor=Executor(workers=2))
     print("local pool:", local.relative_to(args.out))
 
     # 2. A Dask cluster. A LocalCluster stands for a real one here; pass its address, as you
     # would pass "tcp://host:8786" (the `dist` extra: dask[distributed]).
     if args.scheduler:
-        dask = run_sweep(sw, args.out / "sweep-dask", scheduler=args.scheduler, restart=True)
+        dask = run_sweep(
+            sw, args.out / "sweep-dask", restart=True, executor=Executor(scheduler=args.scheduler)
+        )
     else:
         from distributed import LocalCluster
 
         with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
-            dask = run_sweep(sw, args.out / "sweep-dask", scheduler=cluster.scheduler_address,
-                             restart=True)  # fmt: skip
+            dask = run_sweep(
+                sw,
+                args.out / "sweep-dask",
+                restart=True,
+                executor=Executor(scheduler=cluster.scheduler_address),
+            )
     print("Dask cluster:", dask.relative_to(args.out))
 
     a, b = read_rows(args.out / "sweep-local"), read_rows(args.out / "sweep-dask")

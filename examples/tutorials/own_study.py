@@ -11,7 +11,7 @@ file yet (this process, a process pool, or a Dask cluster with
 file, a rerun resumes, and ``publish`` writes the report into a staging folder
 and renames it into place. Here: how SMC's start-up torque and settling time
 grow with the initial error, on the AKB PUMA 560 (Case 1), with the
-measurement noise drawn from each run's seed. ``--quick`` runs 4 runs of 1 s
+measurement noise drawn from each run's seed. ``--quick`` runs 4 runs of 1.5 s
 instead of 12 of 3 s.
 """
 
@@ -62,7 +62,7 @@ def main() -> None:
     ap = parser(__doc__)  # --quick and --out, as every tutorial (_options.py)
     ap.add_argument("--scheduler", default=None, help="local: a Dask LocalCluster")
     args = ap.parse_args()
-    n, horizon = (4, 1.0) if args.quick else (12, 3.0)
+    n, horizon = (4, 1.5) if args.quick else (12, 3.0)
     specs = [Spec(i, 1000 + i, 0.05 * (i + 1)) for i in range(n)]
     runs, out = args.out / "own-study-runs", args.out / "own-study"
     fp = digest({"study": "smc-error0", "horizon": horizon, "n": n})

@@ -24,7 +24,9 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
 # In the order of the site's pages.
-TUTORIALS = ("simulate", "compare", "urdf_robot", "own_controller", "monte_carlo", "tuning")
+TUTORIALS = (
+    "simulate", "compare", "urdf_robot", "own_controller", "monte_carlo", "tuning", "own_study",
+)  # fmt: skip
 # The figures each page shows: the file in the script's output folder -> its name on the site.
 FIGURES = {
     "simulate": {"simulate_error.png": "simulate_error.png"},

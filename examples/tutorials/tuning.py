@@ -28,7 +28,7 @@ from _options import parser
 
 import fosmc
 from fosmc import control, metrics, robots, scenarios
-from fosmc.experiments.tune.search import tune
+from fosmc.experiments.tune import tune
 
 CONFIG = """\
 # Tune the reaching-law gains of AFoFxNTSM on Case 2 for RMS, with a small penalty on

@@ -12,6 +12,7 @@ from fosmc import _io
 from fosmc._io import atomic_write_text
 from fosmc.cli import main
 from fosmc.experiments import runs, sweep
+from fosmc.experiments.runs import Executor
 from fosmc.experiments.sweep import study as sweep_study
 from fosmc.experiments.sweep.study import run_sweep
 from fosmc.experiments.sweep.tables import read_rows
@@ -66,10 +67,10 @@ def test_the_same_config_spelled_differently_resumes(tmp_path, capsys):
 
 def test_runs_without_a_fingerprint_are_refused(tmp_path, small):
     out = tmp_path / "out"
-    run_sweep(small, out, scheduler="serial")
+    run_sweep(small, out, executor=Executor(scheduler="serial"))
     (out / "sweep.json").unlink()
     with pytest.raises(runs.ConfigChangedError, match=r"holds runs but no sweep\.json"):
-        run_sweep(small, out, scheduler="serial")
+        run_sweep(small, out, executor=Executor(scheduler="serial"))
 
 
 def test_a_changed_tune_config_is_refused(tmp_path, capsys):
@@ -89,8 +90,8 @@ def test_a_second_sweep_into_a_busy_folder_is_refused(tmp_path, small):
     out.mkdir()
     with _io.folder_lock(out, "fosmc sweep"):
         with pytest.raises(_io.FolderBusyError, match="in use by another fosmc sweep"):
-            run_sweep(small, out, scheduler="serial")
-    run_sweep(small, out, scheduler="serial")  # free again
+            run_sweep(small, out, executor=Executor(scheduler="serial"))
+    run_sweep(small, out, executor=Executor(scheduler="serial"))  # free again
     assert n_runs(out) == 4
 
 
@@ -123,12 +124,12 @@ def test_two_sweeps_at_once_do_not_mix(tmp_path):
 def test_a_stray_run_file_is_named_and_not_counted(tmp_path, small):
     """Fault: a stray run-000999.json (today an extra row) and a foreign file."""
     out = tmp_path / "out"
-    table = run_sweep(small, out, scheduler="serial")
+    table = run_sweep(small, out, executor=Executor(scheduler="serial"))
     before = read_rows(out)
     shutil.copy(out / "runs" / "run-000001.json", out / "runs" / "run-000999.json")
     (out / "runs" / "notes.txt").write_text("mine")
     with pytest.warns(runs.SweepWarning) as rec:
-        run_sweep(small, out, scheduler="serial")
+        run_sweep(small, out, executor=Executor(scheduler="serial"))
     msg = str(rec[0].message)
     assert "2 file(s) not counted" in msg and "run-000999.json: run 999 is not in this sweep" in msg
     assert "notes.txt" in msg
@@ -152,23 +153,23 @@ def test_a_stray_run_file_is_named_and_not_counted(tmp_path, small):
 )  # fmt: skip
 def test_a_damaged_run_file_is_named_and_the_run_redone(tmp_path, small, damage, reason):
     out = tmp_path / "out"
-    run_sweep(small, out, scheduler="serial")
+    run_sweep(small, out, executor=Executor(scheduler="serial"))
     before = read_rows(out)
     damage(out / "runs" / "run-000002.json")
     with pytest.warns(runs.SweepWarning, match=f"run-000002.json: {reason}"):
         assert len(read_rows(out)) == 3  # never counted
     with pytest.warns(runs.SweepWarning, match="run-000002.json"):
-        run_sweep(small, out, scheduler="serial")
+        run_sweep(small, out, executor=Executor(scheduler="serial"))
     assert _strip(read_rows(out)) == _strip(before)  # redone, bit for bit
 
 
 def test_another_sweeps_run_file_is_detected(tmp_path, small):
     other = sweep.Sweep(**{**small.__dict__, "seed": 4})
-    run_sweep(small, tmp_path / "a", scheduler="serial")
-    run_sweep(other, tmp_path / "b", scheduler="serial")
+    run_sweep(small, tmp_path / "a", executor=Executor(scheduler="serial"))
+    run_sweep(other, tmp_path / "b", executor=Executor(scheduler="serial"))
     shutil.copy(tmp_path / "b" / "runs" / "run-000000.json", tmp_path / "a" / "runs")
     with pytest.warns(runs.SweepWarning, match="run-000000.json: not run 0 of this sweep"):
-        run_sweep(small, tmp_path / "a", scheduler="serial")
+        run_sweep(small, tmp_path / "a", executor=Executor(scheduler="serial"))
     assert _strip(read_rows(tmp_path / "a")) != _strip(read_rows(tmp_path / "b"))
 
 
@@ -185,17 +186,17 @@ def test_a_failed_trace_write_leaves_the_run_to_be_done_again(tmp_path, small, m
     monkeypatch.setattr(sweep_study, "atomic_save_path", flaky)
     why = r"1 of 4 runs could not be saved \(first: run 1: .*Permission denied"
     with pytest.raises(sweep.SweepIncomplete, match=why):
-        run_sweep(small, out, scheduler="serial", save_traces=True)
+        run_sweep(small, out, save_traces=True, executor=Executor(scheduler="serial"))
     assert not (out / "runs" / "run-000001.json").exists()  # not recorded as failed
     assert [r["index"] for r in read_rows(out)] == [0, 2, 3]
     monkeypatch.setattr(sweep_study, "atomic_save_path", real)  # the folder is fixed
-    run_sweep(small, out, scheduler="serial", save_traces=True)
+    run_sweep(small, out, save_traces=True, executor=Executor(scheduler="serial"))
     rows = read_rows(out)
     assert [r["status"] for r in rows] == ["ok"] * 4
     assert sorted(p.name for p in (out / "traces").iterdir()) == [
         f"run-{i:06d}.npz" for i in range(4)
     ]
-    run_sweep(small, tmp_path / "clean", scheduler="serial")
+    run_sweep(small, tmp_path / "clean", executor=Executor(scheduler="serial"))
     assert _strip(rows) == _strip(read_rows(tmp_path / "clean"))
 
 
@@ -209,7 +210,7 @@ def test_planted_symlinks_are_never_written_through(tmp_path, small):
     (out / ".results.parquet.tmp").symlink_to(victim)  # the old fixed name of the table
     (out / "results.parquet").symlink_to(victim)
     (out / "runs" / ".run-000000.json.tmp").symlink_to(victim)
-    run_sweep(small, out, scheduler="serial")
+    run_sweep(small, out, executor=Executor(scheduler="serial"))
     assert victim.read_text() == "precious"
     assert not (out / "results.parquet").is_symlink() and n_runs(out) == 4
     link = tmp_path / "report.txt"
@@ -226,7 +227,7 @@ def test_a_symlinked_lock_file_is_refused(tmp_path, small):
     out.mkdir()
     (out / ".fosmc.lock").symlink_to(victim)
     with pytest.raises(OSError, match="is a symbolic link"):
-        run_sweep(small, out, scheduler="serial")
+        run_sweep(small, out, executor=Executor(scheduler="serial"))
     assert victim.read_text() == "precious"
 
 
@@ -235,7 +236,7 @@ def test_concurrent_writes_of_the_table_do_not_collide(tmp_path, small):
     import threading
 
     out = tmp_path / "out"
-    run_sweep(small, out, scheduler="serial")
+    run_sweep(small, out, executor=Executor(scheduler="serial"))
     rows = read_rows(out)
     errors = []
 
@@ -260,10 +261,10 @@ def test_concurrent_writes_of_the_table_do_not_collide(tmp_path, small):
 
 def test_stale_temporary_files_of_a_killed_run_are_removed(tmp_path, small):
     out = tmp_path / "out"
-    run_sweep(small, out, scheduler="serial")
+    run_sweep(small, out, executor=Executor(scheduler="serial"))
     stale = out / "runs" / ".run-000001.json.abc123.tmp"
     stale.write_text("{")
-    run_sweep(small, out, scheduler="serial")
+    run_sweep(small, out, executor=Executor(scheduler="serial"))
     assert not stale.exists()
 
 

@@ -84,7 +84,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
                                  "--save")  # fmt: skip
     video = check_output_file(args.video, "--video", mj.VIDEO_FORMATS) if args.video else None
     if args.gains:
-        from ..experiments.tune.config import gains_from_toml
+        from ..experiments.tune import gains_from_toml
 
         name, gains = gains_from_toml(args.gains)
         if args.controller is not None and args.controller != name:

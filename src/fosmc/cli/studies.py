@@ -26,8 +26,7 @@ def _writable(path: str) -> None:
 
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
-    from ..experiments.reproduce.settings import ReproduceSettings
-    from ..experiments.reproduce.study import reproduce
+    from ..experiments.reproduce import ReproduceSettings, reproduce
 
     _writable(args.out)
     st = ReproduceSettings.quick(args.format) if args.quick else ReproduceSettings(fmt=args.format)
@@ -63,9 +62,8 @@ def _log(msg: str) -> None:
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .._io import check_output_dir
-    from ..experiments.sweep.study import run_sweep
-    from ..experiments.sweep.tables import read_rows, summarize
-    from ..experiments.sweep.toml_file import load_sweep
+    from ..experiments.runs import Executor
+    from ..experiments.sweep import load_sweep, read_rows, run_sweep, summarize
 
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
@@ -79,9 +77,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     progress, log = bar.update, _log
 
     try:
-        table = run_sweep(sw, out, scheduler=args.scheduler, workers=args.workers,
-                          save_traces=args.save_traces, progress=progress,
-                          restart=args.restart, log=log)  # fmt: skip
+        executor = Executor(scheduler=args.scheduler, workers=args.workers)
+        table = run_sweep(sw, out, executor=executor, save_traces=args.save_traces,
+                          progress=progress, restart=args.restart, log=log)  # fmt: skip
     finally:
         bar.close()
     print(summarize(read_rows(out, sw, warn=False)))
@@ -98,6 +96,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         raise ValueError(f"--trials must be >= 1, got {args.trials}")
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    if args.batch < 1:
+        raise ValueError(f"--batch must be >= 1, got {args.batch}")
     if args.fair:
         if args.restart:
             raise ValueError("--restart does not apply with --fair")
@@ -105,13 +105,9 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         return _cmd_tune_fair(args)
     if args.case is not None:
         raise ValueError("--case applies to --fair only; a CONFIG.toml sets [scenario] case")
-    if args.scheduler is not None:
-        raise ValueError("--scheduler applies to --fair only: fosmc tune's trials share one "
-                         "Optuna storage file, which its --workers processes use on this "
-                         "machine")  # fmt: skip
     if args.config is None:
         raise ValueError("fosmc tune needs a CONFIG.toml, or --fair for the fair search")
-    from ..experiments.tune.search import tune
+    from ..experiments.tune import tune
 
     out = args.out or f"fosmc-tune-{Path(args.config).stem}"
     check_output_dir(out, "--out")
@@ -120,7 +116,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
     try:
         report = tune(args.config, out, trials=args.trials, workers=args.workers,
-                      restart=args.restart, progress=progress, log=log)  # fmt: skip
+                      batch=args.batch, scheduler=args.scheduler, restart=args.restart,
+                      progress=progress, log=log)  # fmt: skip
     finally:
         bar.close()
     print(report)
@@ -178,8 +175,11 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     t.add_argument("--out", help="output folder (default fosmc-tune-<config name>)")
     t.add_argument("--trials", type=int, help="total number of trials (overrides the file)")
     t.add_argument("--workers", type=int, default=1, help="parallel worker processes")
-    t.add_argument("--scheduler", help="with --fair: where the studies run: local (a Dask "
-                   "LocalCluster of --workers) or tcp://HOST:PORT (default a process "
+    t.add_argument("--batch", type=int, default=1, help="trials asked per round and scored "
+                   "in parallel (default 1: the sequential search; the trials depend on it, "
+                   "not on --workers)")  # fmt: skip
+    t.add_argument("--scheduler", help="where the trials (with --fair: the studies) run: local "
+                   "(a Dask LocalCluster of --workers) or tcp://HOST:PORT (default a process "
                    "pool)")  # fmt: skip
     t.add_argument("--quiet", action="store_true", help="no progress output")
     t.add_argument("--fair", action="store_true", help="the fair multi-objective search of "

@@ -1,6 +1,7 @@
 """The fair search: fronts, hypervolume, convergence measure, the gain mapping, a tiny study."""
 
 import itertools
+import json
 import math
 import os
 import signal
@@ -154,13 +155,6 @@ def _children(pid: int) -> list[int]:
     return out
 
 
-def _cmdline(pid: int) -> str:
-    try:
-        return Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace")
-    except OSError:
-        return ""
-
-
 def _alive(pid: int) -> bool:
     try:
         state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
@@ -182,8 +176,8 @@ def test_workers_die_with_a_killed_parent(tmp_path):
         workers = []
         while time.monotonic() < deadline and len(workers) < 2:
             time.sleep(0.5)
-            workers = [c for c in _children(proc.pid) if "spawn_main" in _cmdline(c)]
-        assert len(workers) == 2, "the pool did not start"
+            workers = _children(proc.pid)  # the pool's workers (forked: the parent's cmdline)
+        assert len(workers) >= 2, "the pool did not start"
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=10)
         end = time.monotonic() + 10.0  # the issue's bound: no survivors after 10 s
@@ -194,5 +188,22 @@ def test_workers_die_with_a_killed_parent(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
+        proc.wait(timeout=10)
         for w in _children(proc.pid):
             os.kill(w, signal.SIGKILL)
+
+
+def _fronts(path: Path) -> dict:
+    data = json.loads(Path(path).read_text())
+    return {"fronts": data["fronts"], "fronts_n": data["fronts_n"], "chosen": data.get("chosen")}
+
+
+def test_the_fair_search_on_a_dask_cluster_equals_the_pool_and_one_process(tmp_path):
+    st = fair.FairSettings(horizon=1.0, trials=2, population=2, t_w=0.5)
+    one = fair.tune_fair(tmp_path / "one", st, cases=(2,), workers=1, quiet=True)
+    pool = fair.tune_fair(tmp_path / "pool", st, cases=(2,), workers=2, quiet=True)
+    dask = fair.tune_fair(tmp_path / "dask", st, cases=(2,), workers=2, scheduler="local",
+                          quiet=True)  # fmt: skip
+    want = _fronts(one[2])
+    assert want["fronts"] and _fronts(pool[2]) == want and _fronts(dask[2]) == want
+    assert json.loads(dask[2].read_text())["provenance"]["scheduler"] == "local"

@@ -151,3 +151,14 @@ def test_the_report_says_when_runs_come_from_several_platforms():
     two = _platforms(["a1", "b2"])
     assert "2 platforms (a1, b2)" in two and "rerun on one platform" in two
     assert _platforms([]) == ""
+
+
+def test_a_dask_cluster_gives_the_tables_of_the_pool(tmp_path):
+    small = RealismSettings.quick(conditions=("ideal", "torque_50"), entries=ENTRIES, horizon=1.5)
+    pool = run_study(tmp_path / "pool", small, workers=2)
+    dask = run_study(tmp_path / "dask", small, scheduler="local", workers=2)
+    assert dask["cells"] == pool["cells"]
+    a = json.loads((tmp_path / "pool" / "realism.json").read_text())
+    b = json.loads((tmp_path / "dask" / "realism.json").read_text())
+    a.pop("date", None), b.pop("date", None)
+    assert a == b

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from fosmc.experiments.runs import Executor
 from fosmc.experiments.sweep.checks import ConfigError
 from fosmc.experiments.sweep.config import Sweep
 from fosmc.experiments.sweep.study import run_sweep
@@ -89,8 +90,8 @@ def test_plan_is_deterministic_and_sized(tmp_path):
 
 def test_serial_equals_pool(tmp_path):
     sw = load_sweep(_write(tmp_path, SMALL))
-    run_sweep(sw, tmp_path / "serial", scheduler="serial")
-    run_sweep(sw, tmp_path / "pool", workers=2, batch_size=1)
+    run_sweep(sw, tmp_path / "serial", executor=Executor(scheduler="serial"))
+    run_sweep(sw, tmp_path / "pool", executor=Executor(workers=2, batch_size=1))
     assert _strip(read_rows(tmp_path / "serial")) == _strip(read_rows(tmp_path / "pool"))
     assert all(r["status"] == "ok" for r in read_rows(tmp_path / "pool"))
 
@@ -98,8 +99,8 @@ def test_serial_equals_pool(tmp_path):
 def test_dask_local_cluster_equals_local_pool(tmp_path):
     pytest.importorskip("distributed")
     sw = load_sweep(_write(tmp_path, SMALL))
-    run_sweep(sw, tmp_path / "pool", workers=2)
-    table = run_sweep(sw, tmp_path / "dask", scheduler="local", workers=2)
+    run_sweep(sw, tmp_path / "pool", executor=Executor(workers=2))
+    table = run_sweep(sw, tmp_path / "dask", executor=Executor(scheduler="local", workers=2))
     assert table.exists()
     assert _strip(read_rows(tmp_path / "pool")) == _strip(read_rows(tmp_path / "dask"))
 
@@ -107,7 +108,7 @@ def test_dask_local_cluster_equals_local_pool(tmp_path):
 def test_a_diverging_run_is_recorded_and_the_others_complete(tmp_path):
     sw = Sweep(controller="FoFxNTSM", grid={"delta4": [1e-3, 50.0], "delta5": [1e-3, 50.0]},
                case=2, horizon=2.0, disturbance_scale=(10.0, 10.0), q_bound=2.0)  # fmt: skip
-    run_sweep(sw, tmp_path, scheduler="serial")
+    run_sweep(sw, tmp_path, executor=Executor(scheduler="serial"))
     rows = read_rows(tmp_path)
     status = {(r["gain.delta4"], r["gain.delta5"]): r["status"] for r in rows}
     assert status[(1e-3, 1e-3)] == "diverged" and status[(50.0, 50.0)] == "ok"
@@ -146,7 +147,7 @@ def test_resume_after_sigkill(tmp_path):
 def test_save_traces_and_friction(tmp_path):
     sw = Sweep(controller="SMC", runs=2, horizon=0.2, perturbation=0.1,
                viscous=(1.0, 1.0, 1.0), coulomb=(0.5, 0.5, 0.5))  # fmt: skip
-    run_sweep(sw, tmp_path, scheduler="serial", save_traces=True)
+    run_sweep(sw, tmp_path, save_traces=True, executor=Executor(scheduler="serial"))
     traces = sorted((tmp_path / "traces").glob("run-*.npz"))
     assert [t.name for t in traces] == ["run-000000.npz", "run-000001.npz"]
     from fosmc import load
@@ -194,6 +195,6 @@ def test_a_six_joint_robot_with_friction_runs(tmp_path):
     sw = Sweep(controller="ComputedTorquePD", robot="ur5", runs=2, horizon=0.05,
                perturbation=0.2, viscous=(1.0,) * 6, initial_error=0.01)  # fmt: skip
     assert sw.scenario == "joint_sinusoid"
-    run_sweep(sw, tmp_path, scheduler="serial")
+    run_sweep(sw, tmp_path, executor=Executor(scheduler="serial"))
     rows = read_rows(tmp_path)
     assert [r["status"] for r in rows] == ["ok", "ok"], rows

@@ -3,7 +3,8 @@
 import tomllib
 
 from fosmc.cli import main
-from fosmc.experiments.tune.search import tune
+from fosmc.experiments.sweep import read_toml
+from fosmc.experiments.tune import objective_value, read_config, tune
 
 CFG = """
 [controller]
@@ -42,3 +43,24 @@ def test_tune_short_horizon(tmp_path):
     # the snippet is accepted by fosmc simulate
     assert main(["simulate", "--gains", str(tmp_path / "out" / "best_gains.toml"),
                  "--horizon", "0.2"]) == 0  # fmt: skip
+
+
+def _trials(folder):
+    return (folder / "trials.csv").read_text()
+
+
+def test_the_trials_depend_on_the_batch_not_on_who_scores_them(tmp_path):
+    cfg = tmp_path / "t.toml"
+    cfg.write_text(
+        CFG.replace("horizon = 1.0", "horizon = 0.3").replace("trials = 6", "trials = 4")
+    )
+    tune(cfg, tmp_path / "one", batch=2, workers=1)
+    tune(cfg, tmp_path / "pool", batch=2, workers=2)
+    tune(cfg, tmp_path / "dask", batch=2, workers=2, scheduler="local")
+    assert _trials(tmp_path / "pool") == _trials(tmp_path / "one")
+    assert _trials(tmp_path / "dask") == _trials(tmp_path / "one")
+    # each objective was told to its own trial: recompute the last one from its gains
+    sw, opts = read_config(read_toml(cfg), str(cfg))
+    last = _trials(tmp_path / "dask").splitlines()[-1].split(",")
+    gains = dict(sw.gains) | {"delta1": float(last[2]), "delta5": float(last[3])}
+    assert objective_value(sw, gains, opts["weights"]) == float(last[1])

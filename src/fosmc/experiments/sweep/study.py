@@ -182,9 +182,7 @@ def run_sweep(
     sw: Sweep,
     out: str | Path,
     *,
-    scheduler: str | None = None,
-    workers: int | None = None,
-    batch_size: int = 4,
+    executor: Executor | None = None,
     save_traces: bool = False,
     progress: Callable[[int, int], None] | None = None,
     restart: bool = False,
@@ -200,14 +198,9 @@ def run_sweep(
         Output folder (``sweep.json``, ``runs/`` per-run files,
         ``results.parquet`` or ``.csv``). A folder of the same sweep resumes;
         one of another sweep is refused (see ``restart``).
-    scheduler : None, "local", "serial" or "tcp://host:port"
-        None: a process pool over ``workers`` (default all) cores. "serial":
-        in this process. "local": a Dask LocalCluster. An address: that Dask
-        cluster (``workers`` does not apply).
-    workers : int, optional
-        Processes of the pool or of the LocalCluster, >= 1.
-    batch_size : int
-        Runs per task, >= 1.
+    executor : Executor, optional
+        Where the runs go (:class:`~fosmc.experiments.runs.Executor`): default
+        a process pool over all cores, 4 runs per task.
     save_traces : bool
         Also store each run's full time series under ``out/traces``.
     progress : callable, optional
@@ -242,7 +235,8 @@ def run_sweep(
     from ..._validation import check_type
 
     check_type("sw", sw, Sweep, "a fosmc.experiments.sweep.Sweep")
-    executor = Executor(scheduler, workers, batch_size)
+    executor = Executor() if executor is None else executor
+    check_type("executor", executor, Executor, "a fosmc.experiments.runs.Executor or None")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     with folder_lock(out, "fosmc sweep"):

@@ -1,4 +1,4 @@
-"""Gain tuning with Optuna: a weighted objective, resumable SQLite storage, parallel workers.
+"""Gain tuning with Optuna: a weighted objective, resumable SQLite storage, trials in rounds.
 
 The search space is the sweep file's ``[axes]``: a random axis
 ``{ low, high, log }`` is a float parameter, a grid axis a categorical one.
@@ -22,9 +22,12 @@ the study starts).
 the same command again continues it up to ``trials`` completed trials, never
 more. ``out/tune.json`` holds the fingerprint of the resolved configuration
 (all but ``trials``): a different one is refused unless ``restart``. A lock
-keeps a second tune out of the folder; workers ignore Ctrl-C (the parent
-stops them) and die with their parent; a trial cut short is marked failed
-and does not count.
+keeps a second tune out of the folder. This process holds the study and its
+sampler; each round it asks ``batch`` trials, has them scored by the study
+runner's executor (this process, a process pool, or Dask: workers ignore
+Ctrl-C and die with their parent) and tells them in the order asked, so the
+trials depend on the seed and ``batch`` only. A trial cut short is marked
+failed and does not count.
 """
 
 from __future__ import annotations
@@ -32,8 +35,6 @@ from __future__ import annotations
 import contextlib
 import json
 import math
-import multiprocessing as mp
-import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -44,14 +45,9 @@ from ..._extras import require
 from ..._io import atomic_savefig, atomic_write_text, folder_lock
 from ...sim import Bounds, SimulationDiverged
 from ...simulation import simulate
-from ..runs.executors import (
-    cleanup_shielded,
-    proc_start,
-    sigint_blocked,
-    stop_processes,
-    worker_init,
-)
+from ..runs.executors import cleanup_shielded
 from ..runs.runfiles import check_fingerprint, config_dict
+from ..runs.runner import Executor
 from ..sweep.checks import ConfigError, read_toml
 from ..sweep.config import Sweep
 from ..sweep.plan import nominal_setup
@@ -105,70 +101,39 @@ def _suggest(trial, sw: Sweep) -> dict:
     return gains
 
 
-class _Budget:
-    """The trials left to start, shared by the workers (a plain count in one process)."""
-
-    def __init__(self, n: int, shared=None, done=None):
-        self.n, self.shared, self.done_shared, self.done = n, shared, done, 0
-
-    def take(self) -> bool:
-        if self.shared is None:
-            if self.n <= 0:
-                return False
-            self.n -= 1
-            return True
-        with self.shared.get_lock():
-            if self.shared.value <= 0:
-                return False
-            self.shared.value -= 1
-            return True
-
-    def finished(self) -> None:
-        self.done += 1
-        if self.done_shared is not None:
-            with self.done_shared.get_lock():
-                self.done_shared.value += 1
-
-
 def _storage(url: str):
     import optuna
 
     return optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 60}})
 
 
-def _optimize(sw: Sweep, url: str, study_name: str, seed: int, weights: dict, budget: _Budget,
-              on_trial: Callable[[], None] | None = None) -> None:  # fmt: skip
-    """Ask, score and tell trials while the budget lasts; a trial cut short is marked failed."""
+def _score(number: int, sw: Sweep, gains: dict, weights: dict) -> tuple[int, float]:
+    """One trial's objective (in a worker): ``(trial number, J)``."""
+    return number, objective_value(sw, gains, weights)
+
+
+def _search(study, sampler_seed: int, sw: Sweep, weights: dict, remaining: int, batch: int,
+            executor: Executor, tick: Callable[[int], None]) -> None:  # fmt: skip
+    """Ask ``batch`` trials at a time, score them through ``executor``, tell them in order.
+
+    The trials of a round are asked before any of them is scored, so that the
+    search depends on ``batch`` (and the seed), never on who scores them: the
+    same seed and batch give the same trials with one worker, a pool or Dask.
+    A trial that raises is left RUNNING (the caller marks it failed).
+    """
     import optuna
 
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
-    sampler = optuna.samplers.TPESampler(seed=seed)
-    study = optuna.load_study(study_name=study_name, storage=_storage(url), sampler=sampler)
-    while budget.take():
-        trial = study.ask()
-        try:
-            v = objective_value(sw, _suggest(trial, sw), weights)
-        except BaseException:
-            with contextlib.suppress(Exception):
-                study.tell(trial, state=optuna.trial.TrialState.FAIL)
-            raise
-        study.tell(trial, v if math.isfinite(v) else PENALTY)
-        budget.finished()
-        if on_trial is not None:
-            on_trial()
-
-
-def _worker(sw: Sweep, url: str, study_name: str, seed: int, weights: dict, left, done, errors,
-            parent: int, start: str | None) -> None:  # fmt: skip
-    """A tuning worker process: dies with its parent, reports an error in one line."""
-    import sys
-
-    worker_init(parent, start)
-    try:
-        _optimize(sw, url, study_name, seed, weights, _Budget(0, left, done))
-    except Exception as exc:
-        errors.put(f"{type(exc).__name__}: {exc}")
-        sys.exit(1)
+    study.sampler = optuna.samplers.TPESampler(seed=sampler_seed)
+    done, values = 0, {}
+    while done < remaining:
+        trials = [study.ask() for _ in range(min(batch, remaining - done))]
+        tasks = [(t.number, sw, _suggest(t, sw), weights) for t in trials]
+        executor.map(_score, tasks, lambda r: values.__setitem__(*r))
+        for t in trials:  # in the order asked
+            v = values[t.number]
+            study.tell(t, v if math.isfinite(v) else PENALTY)
+            done += 1
+            tick(done)
 
 
 def _fail_running(study) -> None:
@@ -180,45 +145,14 @@ def _fail_running(study) -> None:
             study.tell(t.number, state=optuna.trial.TrialState.FAIL)
 
 
-def _parallel(sw, url, opts, seeds, remaining, progress_tick) -> None:
-    ctx = mp.get_context("spawn")
-    left, done, errors = ctx.Value("q", remaining), ctx.Value("q", 0), ctx.SimpleQueue()
-    me, start = os.getpid(), proc_start(os.getpid())
-    procs = [ctx.Process(target=_worker, args=(sw, url, opts["study"], s, opts["weights"], left,
-                                               done, errors, me, start), daemon=True)
-             for s in seeds]  # fmt: skip
-    try:
-        with sigint_blocked():
-            for p in procs:
-                p.start()
-        seen = 0
-        while True:
-            if done.value != seen:
-                seen = done.value
-                progress_tick(seen)
-            failed = [p for p in procs if p.exitcode not in (None, 0)]
-            if failed:
-                msgs = []
-                while not errors.empty():
-                    msgs.append(errors.get())
-                why = msgs[0] if msgs else f"exit code {failed[0].exitcode}"
-                raise RuntimeError(f"a tuning worker failed: {why}")
-            if all(p.exitcode is not None for p in procs):
-                break
-            next(p for p in procs if p.exitcode is None).join(0.2)
-        if done.value != seen:
-            progress_tick(done.value)
-    finally:
-        with cleanup_shielded():
-            stop_processes([p for p in procs if p.pid is not None])
-
-
 def tune(
     config: str | Path,
     out: str | Path,
     *,
     trials: int | None = None,
     workers: int = 1,
+    batch: int = 1,
+    scheduler: str | None = None,
     quiet: bool = False,
     restart: bool = False,
     progress: Callable[[int, int], None] | None = None,
@@ -235,7 +169,15 @@ def tune(
     trials : int, optional
         Total completed trials to reach, >= 1 (overrides ``[tune] trials``).
     workers : int
-        Parallel processes sharing the storage, >= 1.
+        Processes that score the trials of a round (a pool, or a Dask
+        LocalCluster with ``scheduler="local"``), >= 1.
+    batch : int
+        Trials asked of the sampler per round, >= 1; the trials depend on it
+        (and on the seed), not on ``workers`` or ``scheduler``. Default 1: each
+        trial is asked after the one before it has been told, the sequential
+        search; more workers than ``batch`` have nothing to do.
+    scheduler : None, "serial", "local" or "tcp://host:port"
+        Where the trials are scored (:class:`~fosmc.experiments.runs.Executor`).
     quiet : bool
         Kept for compatibility; progress goes to ``progress``.
     restart : bool
@@ -270,6 +212,10 @@ def tune(
         raise ValueError(f"trials must be an integer >= 1, got {trials!r}")
     if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
         raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
+    if not isinstance(batch, int) or isinstance(batch, bool) or batch < 1:
+        raise ValueError(f"batch must be an integer >= 1, got {batch!r}")
+    remote = scheduler not in (None, "serial", "local")
+    executor = Executor(scheduler, None if remote else min(workers, batch), batch_size=1)
     optuna = require("optuna", "tune", "fosmc tune")
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     config = Path(config)
@@ -306,14 +252,10 @@ def tune(
             if progress:
                 progress(n0 + k, total)
 
-        seeds = [opts["seed"] + 1000 * len(finished) + i for i in range(min(workers, remaining))]
         try:
-            if remaining and workers == 1:
-                budget = _Budget(remaining)
-                _optimize(sw, url, opts["study"], seeds[0], opts["weights"], budget,
-                          on_trial=lambda: tick(budget.done))  # fmt: skip
-            elif remaining:
-                _parallel(sw, url, opts, seeds, remaining, tick)
+            if remaining:  # a resumed search draws from a new seed (as many trials as finished)
+                _search(study, opts["seed"] + 1000 * len(finished), sw, opts["weights"],
+                        remaining, batch, executor, tick)  # fmt: skip
         finally:
             with cleanup_shielded():
                 _fail_running(study)
