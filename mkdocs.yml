@@ -112,9 +112,12 @@ nav:
       - fosmc.metrics: api/metrics.md
       - Theory and the ideal sliding motion: api/theory.md
       - fosmc.plots: api/plots.md
-      - Comparison and reproduction: api/experiments.md
-      - The fair search: api/fair.md
+      - fosmc.experiments: api/experiments.md
+      - The study runner: api/runs.md
       - Sweeps, Monte Carlo and tuning: api/sweeps.md
+      - The paper's claims: api/paper.md
+      - The fair search: api/fair.md
+      - fosmc.experiments.reproduce: api/reproduce.md
       - fosmc.experiments.realism: api/realism.md
       - fosmc.cli: api/cli.md
       - fosmc.mujoco: api/mujoco.md
