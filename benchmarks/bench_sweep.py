@@ -1,6 +1,6 @@
 """Monte Carlo throughput: serial loop, local process pool, Dask LocalCluster.
 
-Run:  python benchmarks/bench_sweep.py [--runs N] [--quick]
+Run:  python benchmarks/bench_sweep.py [--runs N] [--quick] [--against REV [--rounds K]]
 
 A Monte Carlo of AFoFxNTSM on Case 2 (10 s, dt = 1e-4, control_dt = 1e-3):
 each run has every AKB constant off by up to ±20 %, the disturbance scaled by
@@ -8,6 +8,11 @@ each run has every AKB constant off by up to ±20 %, the disturbance scaled by
 the same process tree; the pool and the cluster use every core. The serial
 loop is measured on a subset and scaled per run. Parallel efficiency is the
 speed-up over serial divided by the number of workers.
+
+``--against REV`` times the process-pool sweep of this checkout against git
+revision REV (``git archive``), in fresh processes with their own loop caches,
+alternated for ``--rounds`` rounds, and prints the ratio (the machine is shared:
+only a ratio of one run means anything).
 """
 
 from __future__ import annotations
@@ -15,21 +20,72 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-from fosmc.experiments.sweep.config import Sweep
-from fosmc.experiments.sweep.study import run_sweep
-from fosmc.experiments.sweep.tables import read_rows
+from fosmc.experiments.runs import Executor
+from fosmc.experiments.sweep import Sweep, read_rows, run_sweep
+
+# A pool sweep in a fresh process, for --against: either revision's API (run_sweep took
+# scheduler=, workers= and batch_size= before it took an Executor).
+POOL = """
+import os, sys, tempfile, time
+try:
+    from fosmc.experiments.sweep import Sweep, run_sweep
+    from fosmc.experiments.runs import Executor
+    kw = lambda **k: {{"executor": Executor(**k)}}
+except ImportError:
+    from fosmc.experiments.sweep import Sweep, run_sweep
+    kw = lambda **k: k
+sw = Sweep(controller="AFoFxNTSM", runs={n}, seed=0, perturbation=0.2, case=2, horizon={h},
+           disturbance_scale=(0.5, 1.5), initial_error=0.05)
+root = tempfile.mkdtemp()
+run_sweep(Sweep(**{{**sw.__dict__, "runs": 2}}), root + "/warm", **kw(scheduler="serial"))
+t0 = time.perf_counter()
+run_sweep(sw, root + "/pool", **kw(workers=os.cpu_count() or 1, batch_size=8))
+print(time.perf_counter() - t0)
+"""
+
+
+def against(rev: str, rounds: int, n: int, horizon: float) -> None:
+    """Wall time of the pool sweep of this checkout and of ``rev``, alternated."""
+    here = Path(__file__).resolve().parents[1]
+    with tempfile.TemporaryDirectory() as tmp:
+        archive = subprocess.run(["git", "-C", str(here), "archive", rev], capture_output=True,
+                                 check=True).stdout  # fmt: skip
+        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+        trees = {"this checkout": here / "src", rev: Path(tmp) / "src"}
+        times: dict[str, list[float]] = {k: [] for k in trees}
+        for _ in range(rounds):
+            for i, (name, src) in enumerate(trees.items()):
+                env = {**os.environ, "PYTHONPATH": str(src),
+                       "FOSMC_CACHE_DIR": os.path.join(tmp, f"cache-{i}")}  # fmt: skip
+                cmd = [sys.executable, "-c", POOL.format(n=n, h=horizon)]
+                out = subprocess.run(cmd, capture_output=True, text=True, check=True, env=env)
+                times[name].append(float(out.stdout.strip().splitlines()[-1]))
+    print(f"\n### Pool sweep, {n} runs of Case 2 ({horizon:g} s), {rounds} alternating rounds\n")
+    print("| code | best (s) | all rounds (s) |")
+    print("|---|---|---|")
+    for name, ts in times.items():
+        print(f"| {name} | {min(ts):.2f} | {', '.join(f'{t:.2f}' for t in ts)} |")
+    a, b = (min(ts) for ts in times.values())
+    print(f"\nratio this checkout / {rev}: {a / b:.3f}")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--runs", type=int, default=1000)
     ap.add_argument("--quick", action="store_true", help="40 runs of 2 s")
+    ap.add_argument("--against", metavar="REV", help="time the pool sweep against revision REV")
+    ap.add_argument("--rounds", type=int, default=3, help="alternating rounds with --against")
     args = ap.parse_args()
     n, horizon = (40, 2.0) if args.quick else (args.runs, 10.0)
+    if args.against:
+        against(args.against, args.rounds, n, horizon)
+        return
     workers = os.cpu_count() or 1
     sw = Sweep(controller="AFoFxNTSM", runs=n, seed=0, perturbation=0.2, case=2,
                horizon=horizon, disturbance_scale=(0.5, 1.5), initial_error=0.05)  # fmt: skip
@@ -37,15 +93,15 @@ def main() -> None:
     serial_sw = Sweep(**{**sw.__dict__, "runs": n_serial})
     root = Path(tempfile.mkdtemp(prefix="fosmc-bench-"))
     try:
-        run_sweep(Sweep(**{**sw.__dict__, "runs": 2}), root / "warm", scheduler="serial")
+        run_sweep(Sweep(**{**sw.__dict__, "runs": 2}), root / "warm", executor=Executor("serial"))
         t0 = time.perf_counter()
-        run_sweep(serial_sw, root / "serial", scheduler="serial")
+        run_sweep(serial_sw, root / "serial", executor=Executor("serial"))
         t_serial = (time.perf_counter() - t0) / n_serial * n
         t0 = time.perf_counter()
-        run_sweep(sw, root / "pool", workers=workers, batch_size=8)
+        run_sweep(sw, root / "pool", executor=Executor(workers=workers, batch_size=8))
         t_pool = time.perf_counter() - t0
         t0 = time.perf_counter()
-        run_sweep(sw, root / "dask", scheduler="local", workers=workers, batch_size=8)
+        run_sweep(sw, root / "dask", executor=Executor("local", workers=workers, batch_size=8))
         t_dask = time.perf_counter() - t0
         ok = sum(r["status"] == "ok" for r in read_rows(root / "pool"))
     finally:
