@@ -74,7 +74,6 @@ def no_run(monkeypatch):
         (["sweep", "{tmp}/cfg.toml", "--scheduler", "tcp://127.0.0.1:1", "--workers", "2"],
          "--workers does not apply with --scheduler ADDRESS"),
         (["tune", "{tmp}/tune.toml", "--case", "1"], "--case applies to --fair only"),
-        (["tune", "--fair", "--restart"], "--restart does not apply with --fair"),
     ],
 )  # fmt: skip
 def test_bad_options_are_refused_before_the_run(tmp_path, capsys, no_run, argv, message):

@@ -99,8 +99,6 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     if args.batch < 1:
         raise ValueError(f"--batch must be >= 1, got {args.batch}")
     if args.fair:
-        if args.restart:
-            raise ValueError("--restart does not apply with --fair")
         args.case = [1, 2] if args.case is None else args.case
         return _cmd_tune_fair(args)
     if args.case is not None:
@@ -135,7 +133,8 @@ def _cmd_tune_fair(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     remote = args.scheduler not in (None, "serial", "local")
     files = tune_fair(out, st, cases=tuple(args.case), workers=None if remote else args.workers,
-                      scheduler=args.scheduler, quiet=args.quiet)  # fmt: skip
+                      scheduler=args.scheduler, quiet=args.quiet,
+                      restart=args.restart)  # fmt: skip
     for case, path in files.items():
         print(f"case {case}: wrote {path}")
     print(f"fair search: N = {st.trials} trials per controller and case, run to 2 N, "

@@ -16,6 +16,7 @@ import pytest
 from fosmc import control
 from fosmc.experiments.paper import fair
 from fosmc.experiments.paper.fair import space as fair_space
+from fosmc.experiments.runs import ConfigChangedError
 
 
 def test_pareto_mask_against_brute_force():
@@ -207,3 +208,22 @@ def test_the_fair_search_on_a_dask_cluster_equals_the_pool_and_one_process(tmp_p
     want = _fronts(one[2])
     assert want["fronts"] and _fronts(pool[2]) == want and _fronts(dask[2]) == want
     assert json.loads(dask[2].read_text())["provenance"]["scheduler"] == "local"
+
+
+def test_an_interrupted_fair_search_resumes_with_the_studies_it_finished(tmp_path, monkeypatch):
+    st = fair.FairSettings(horizon=1.0, trials=2, population=2, t_w=0.5)
+    first = fair.tune_fair(tmp_path / "a", st, cases=(2,), quiet=True)
+    assert len(list((tmp_path / "a" / "runs").glob("run-*.json"))) == len(fair.CASES[2])
+    calls = []
+    real = fair.search.run_study
+    monkeypatch.setattr(fair.search, "run_study", lambda *a, **k: calls.append(a) or real(*a, **k))
+    again = fair.tune_fair(tmp_path / "a", st, cases=(2,), quiet=True)  # every study is there
+    assert calls == [] and _fronts(again[2]) == _fronts(first[2])
+    # one study's file lost (a search cut short): only that study runs again
+    sorted((tmp_path / "a" / "runs").glob("run-*.json"))[0].unlink()
+    fair.tune_fair(tmp_path / "a", st, cases=(2,), quiet=True)
+    assert len(calls) == 1
+    assert _fronts(first[2]) == _fronts(tmp_path / "a" / "fair_case2.json")
+    with pytest.raises(ConfigChangedError, match="different configuration"):
+        other = fair.FairSettings(horizon=1.0, trials=3, population=2, t_w=0.5)
+        fair.tune_fair(tmp_path / "a", other, cases=(2,), quiet=True)

@@ -15,7 +15,7 @@ from .fronts import (
     pareto_mask,
     within_budget,
 )
-from .search import load_fair, summarize_case, tune_fair
+from .search import StudySpec, load_fair, plan, summarize_case, tune_fair
 from .space import (
     ATDENTSM_START,
     CASES,
@@ -37,6 +37,7 @@ __all__ = [
     "STARTUP_SLACK",
     "FairSettings",
     "Param",
+    "StudySpec",
     "build_controller",
     "evaluate",
     "feasible",
@@ -48,6 +49,7 @@ __all__ = [
     "paper_params",
     "pareto_figure",
     "pareto_mask",
+    "plan",
     "run_study",
     "start_controller",
     "startup_cap",

@@ -43,13 +43,15 @@ import datetime
 import json
 import sys
 import time
+from functools import partial
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from .... import __version__
-from ...._io import atomic_write_text
-from ...runs.runner import Executor
+from ...._io import atomic_write_text, folder_lock
+from ...runs.runfiles import check_fingerprint, clear_folder, digest, scan_runs
+from ...runs.runner import Executor, run_pending
 from ..published import PAPER_RMS
 from .fronts import (
     feasible,
@@ -61,22 +63,63 @@ from .fronts import (
 from .space import CASES, PROPOSED, SPACES
 from .study import FairSettings, run_study
 
-__all__ = ["load_fair", "summarize_case", "tune_fair"]
+__all__ = ["StudySpec", "load_fair", "plan", "summarize_case", "tune_fair"]
 
 
 # --- the whole job ----------------------------------------------------------------------------
-def _study_job(name: str, case: int, settings: FairSettings,
-               quiet: bool) -> tuple[str, int, list[dict], float]:  # fmt: skip
-    """One study (a controller on a case), sequential: its records and its seconds."""
+@dataclasses.dataclass(frozen=True)
+class StudySpec:
+    """One study of the fair search: a controller on a case, a run of the study runner.
+
+    Attributes
+    ----------
+    index : int
+        Its place in the plan of both cases (its run file's name).
+    seed : int
+        The seed of its sampler (``settings.seed + 100 case + index in SPACES``).
+    name : str
+        The controller.
+    case : int
+        The paper's case.
+    """
+
+    index: int
+    seed: int
+    name: str
+    case: int
+
+
+def plan(settings: FairSettings, cases: tuple[int, ...] = (1, 2)) -> list[StudySpec]:
+    """Every study of the cases, in a fixed order.
+
+    Parameters
+    ----------
+    settings : FairSettings
+        The search's settings (its base seed).
+    cases : tuple of int
+        The paper's cases searched.
+
+    Returns
+    -------
+    list of StudySpec
+    """
+    pairs = [(c, name) for c in sorted(set(cases)) for name in CASES[c]]
+    return [StudySpec(i, settings.seed + 100 * c + list(SPACES).index(name), name, c)
+            for i, (c, name) in enumerate(pairs)]  # fmt: skip
+
+
+def _study_row(spec: StudySpec, settings: FairSettings, quiet: bool) -> dict:
+    """One study (sequential) as a runner's row: its trial records and its seconds."""
     t0 = time.perf_counter()
     step = max(1, settings.trials // 4)
 
     def progress(done, total):
         if done % step == 0 or done == total:
-            print(f"  case {case} {name}: {done}/{total} trials", flush=True)
+            print(f"  case {spec.case} {spec.name}: {done}/{total} trials", flush=True)
 
-    recs = run_study(name, case, settings, progress=None if quiet else progress)
-    return name, case, recs, time.perf_counter() - t0
+    recs = run_study(spec.name, spec.case, settings, progress=None if quiet else progress)
+    return {"index": spec.index, "name": spec.name, "case": spec.case, "status": "ok",
+            "records": recs, "seconds": time.perf_counter() - t0}  # fmt: skip
 
 
 def _slim(r: dict) -> dict:
@@ -161,6 +204,7 @@ def tune_fair(
     workers: int | None = 1,
     scheduler: str | None = None,
     quiet: bool = False,
+    restart: bool = False,
 ) -> dict[int, Path]:
     """Run every study of the fair search and write ``fair_case<k>.json`` into ``out``.
 
@@ -181,6 +225,14 @@ def tune_fair(
         ``workers`` does not apply to a remote cluster.
     quiet : bool
         No progress lines.
+    restart : bool
+        Discard the studies already in ``out`` (of whatever settings) and start over.
+
+    Each study is a run of the study runner: its records are committed to
+    ``out/runs/`` as soon as it ends, so an interrupted search, run again,
+    repeats only the studies that had not ended (``out/fair-search.json``
+    holds the settings' fingerprint; other settings are refused unless
+    ``restart``).
 
     Returns
     -------
@@ -194,11 +246,22 @@ def tune_fair(
             raise ValueError(f"case must be 1 or 2, got {c!r}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    jobs = [(name, c, st, quiet) for c in cases for name in CASES[c]]
+    config = {"settings": dataclasses.asdict(st), "cases": sorted(set(cases)),
+              "spaces": {name: {k: dataclasses.asdict(p) for k, p in space.items()}
+                         for name, space in SPACES.items()}}  # fmt: skip
+    specs = plan(st, cases)
     t0 = time.perf_counter()
-    done: dict[tuple[str, int], tuple] = {}
-    executor.map(_study_job, jobs, lambda r: done.__setitem__((r[0], r[1]), r))
-    results = [done[(name, c)] for name, c, _, _ in jobs]  # in the plan's order
+    with folder_lock(out, "fosmc tune --fair"):
+        if restart:
+            clear_folder(out)
+            (out / "fair-search.json").unlink(missing_ok=True)
+        has_runs = any((out / "runs").glob("run-*.json"))
+        fp = digest(config)
+        check_fingerprint(out, "fair-search", config, has_runs, "studies")
+        run_pending(partial(_study_row, settings=st, quiet=quiet), specs, out, fp, executor)
+        good, _ = scan_runs(out, specs, fp)  # a finished study is kept: a rerun resumes
+    rows = [good[s.index] for s in specs]
+    results = [(r["name"], r["case"], r["records"], r["seconds"]) for r in rows]
     wall = time.perf_counter() - t0
     written = {}
     for c in cases:
