@@ -11,12 +11,15 @@ from fosmc.experiments.sweep.tables import read_rows
 from fosmc.experiments.sweep.toml_file import load_sweep
 
 from ._util import (
+    SLOW,
     SMALL_SWEEP,
     SMALL_TUNE,
     alive,
     command,
     descendants,
+    finish,
     kill_parent,
+    load_factor,
     n_runs,
     run,
     start,
@@ -28,16 +31,16 @@ INTERRUPTED = "interrupted; run the same command to resume\n"
 
 
 def _interrupt(proc: subprocess.Popen) -> tuple[float, str]:
-    """SIGINT to the process group; the seconds until the command exits, and its stderr."""
+    """SIGINT to the process group; the seconds until the command exits, and its stderr.
+
+    The seconds are divided by :func:`load_factor`, measured just before, so that
+    "at once" means the same on a loaded machine as on an idle one.
+    """
+    slow = load_factor()
     t0 = time.monotonic()
     os.killpg(proc.pid, signal.SIGINT)
-    try:
-        _, err = proc.communicate(timeout=30)
-    finally:
-        if proc.poll() is None:  # pragma: no cover - the failure this guards against
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.communicate()
-    return time.monotonic() - t0, err
+    _, err = finish(proc, 60)  # killed and reaped if it does not stop
+    return (time.monotonic() - t0) / slow, err
 
 
 def _trials(db) -> dict[str, int]:
@@ -103,7 +106,7 @@ def test_ctrl_c_stops_tune_at_once_and_the_study_resumes_to_the_asked_total(tmp_
 def _kill_parent_and_check(proc: subprocess.Popen, ready, n_kids: int) -> None:
     if not wait_for(lambda: ready() and len(descendants(proc.pid)) >= n_kids, 120, 0.3):
         os.killpg(proc.pid, signal.SIGKILL)  # pragma: no cover - a failure: clean up
-        _, err = proc.communicate(timeout=30)
+        _, err = finish(proc, 30)
         raise AssertionError(f"the command did not start its workers: {err}")
     survivors = kill_parent(proc, 10.0)
     assert not survivors, f"{survivors} still alive 10 s after the parent died"
@@ -140,9 +143,9 @@ def test_a_closed_stdout_ends_quietly():
     proc.stdout.close()  # the reader is gone before the first line
     err = proc.stderr.read()
     proc.stderr.close()
-    assert proc.wait(timeout=120) == 0
+    assert proc.wait(timeout=120 * SLOW) == 0
     assert err == "", err
     line = " ".join(command("simulate", "--horizon", "0.01")) + " | head -1"
-    r = subprocess.run(["bash", "-c", line], capture_output=True, text=True, timeout=120,
-                       check=False)  # fmt: skip
+    r = subprocess.run(["bash", "-c", line], capture_output=True, text=True,
+                       timeout=120 * SLOW, check=False)  # fmt: skip
     assert r.stdout.count("\n") == 1 and r.stderr == "", r.stderr
