@@ -78,3 +78,17 @@ def test_a_result_with_nan_is_not_plotted_in_silence():
     q[5, 1] = np.nan
     with pytest.raises(ValueError, match=r"res.q must be finite to be plotted; entry \(5, 1\)"):
         plot_result(dataclasses.replace(res, q=q))
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "match"),
+    [
+        ("q0", np.ma.masked_array([0.1, 0.2, 0.3], [0, 1, 0]), "q0 must be a plain array"),
+        ("q0", np.array([True, False, True]), "q0 must hold real numbers"),
+        ("qd0", np.ma.masked_array(np.zeros(3), [1, 0, 0]), "qd0 must be a plain array"),
+    ],
+)
+def test_bools_and_masked_arrays_are_no_initial_states(field, value, match):
+    """A masked array's mask would be dropped in silence by the cast to float."""
+    with pytest.raises(TypeError, match=match):
+        SC.replace(**{field: value})
