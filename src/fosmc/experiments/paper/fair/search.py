@@ -208,6 +208,12 @@ def tune_fair(
 ) -> dict[int, Path]:
     """Run every study of the fair search and write ``fair_case<k>.json`` into ``out``.
 
+    Each study is a run of the study runner: its records are committed to
+    ``out/runs/`` as soon as it ends, so an interrupted search, run again,
+    repeats only the studies that had not ended (``out/fair-search.json``
+    holds the settings' fingerprint; other settings are refused unless
+    ``restart``).
+
     Parameters
     ----------
     out : path
@@ -227,12 +233,6 @@ def tune_fair(
         No progress lines.
     restart : bool
         Discard the studies already in ``out`` (of whatever settings) and start over.
-
-    Each study is a run of the study runner: its records are committed to
-    ``out/runs/`` as soon as it ends, so an interrupted search, run again,
-    repeats only the studies that had not ended (``out/fair-search.json``
-    holds the settings' fingerprint; other settings are refused unless
-    ``restart``).
 
     Returns
     -------
