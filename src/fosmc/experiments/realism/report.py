@@ -1,7 +1,10 @@
 """``realism.md``, ``realism.html`` and ``realism.json``, rendered from the same data.
 
 Every output of a quick study says so: the title of the reports and of each
-figure, ``"quick": true`` in the JSON and in ``MANIFEST.json``.
+figure, ``"quick": true`` in the JSON and in ``MANIFEST.json``. The JSON holds,
+besides the numbers, the report's blocks (``report``: what the Markdown and the
+HTML are rendered from), so that a page built on the study
+(``tools/make_findings.py``) reads data, never the Markdown.
 """
 
 from __future__ import annotations
@@ -215,7 +218,9 @@ def write_report(out: Path, st, conds: list, ents: list, cells: dict, counts: di
     Returns
     -------
     dict
-        ``verdicts`` (list of dict) and ``data`` (the JSON written).
+        ``verdicts`` (list of dict) and ``data`` (the JSON written: the
+        settings, conditions, controllers, cells, verdicts and counts, and
+        ``report``, the ``title`` and ``blocks`` the reports are rendered from).
     """
     verdicts = claim_verdicts(cells, conds, ents)
     q = " — QUICK study (short horizon, coarse step: not the real numbers)" if st.is_quick else ""
@@ -286,7 +291,7 @@ def write_report(out: Path, st, conds: list, ents: list, cells: dict, counts: di
         "conditions": [dataclasses.asdict(c) | {"description": c.describe(), "random": c.random}
                        for c in conds],
         "entries": [dataclasses.asdict(e) for e in ents], "cells": cells, "verdicts": verdicts,
-        "counts": counts,
+        "counts": counts, "report": {"title": title, "blocks": blocks},
     })  # fmt: skip
     atomic_write_text(out / "realism.json", json.dumps(data, indent=1) + "\n")
     return {"verdicts": verdicts, "data": data}

@@ -1,9 +1,12 @@
-"""The report of a reproduction: ``report.md`` and ``report.html``, from the same blocks.
+"""The report of a reproduction: ``report.md``, ``report.html`` and ``report.json``.
 
 :func:`write_report` lays out the verdicts, their robustness, the convergence
 of the fair search, the tables of :mod:`fosmc.experiments.reproduce.tables`,
 the figures and the fixed-time check, with the note on where the proof of
-eqs. (16)-(18) fails.
+eqs. (16)-(18) fails. The Markdown and the HTML are rendered from the same
+blocks (:mod:`fosmc.experiments.report`); ``report.json`` holds those blocks
+and the unrounded numbers of the tables, so that a page built on the report
+(``tools/make_findings.py``) reads data, never the Markdown.
 """
 
 from __future__ import annotations
@@ -33,7 +36,12 @@ def write_report(
     tables: Tables,
     figs: dict[str, Path],
 ) -> None:
-    """Write ``report.md`` and ``report.html`` of a reproduction into ``out``.
+    """Write ``report.md``, ``report.html`` and ``report.json`` of a reproduction into ``out``.
+
+    ``report.json`` holds ``title``, ``quick``, ``blocks`` (the report's blocks,
+    each a list whose first item names its kind, as in
+    :mod:`fosmc.experiments.report`) and ``tables`` (:attr:`Tables.data`, the
+    unrounded numbers of the tables).
 
     Parameters
     ----------
@@ -52,7 +60,7 @@ def write_report(
     """
     data, ideal, bounds = runs.data, runs.ideal, runs.bounds
     (rms_header, rms_rows, rms_caption, rd_header, rd_rows, closest_txt,
-     met_header, met_rows, sw_header, sw_rows) = tables  # fmt: skip
+     met_header, met_rows, sw_header, sw_rows, numbers) = tables  # fmt: skip
 
     v_header = ["claim", "rule", "measured", "verdict", "robustness"]
     v_rows = [[v.claim, v.rule, v.measured, v.verdict, v.robustness_summary()] for v in verdicts]
@@ -171,6 +179,8 @@ def write_report(
     ]
     atomic_write_text(out / "report.md", report.render_markdown(blocks))
     atomic_write_text(out / "report.html", report.render_html(blocks, title))
+    doc = {"title": title, "quick": st.is_quick, "blocks": blocks, "tables": numbers}
+    atomic_write_text(out / "report.json", json.dumps(doc, indent=1, allow_nan=False) + "\n")
 
 
 def _proof_note(ideal) -> str:

@@ -3,7 +3,8 @@
 :func:`write_tables` writes ``rms_table.csv`` / ``.md`` (our RMS beside the
 paper's), ``readings.csv``, ``pareto.csv``, ``verdicts.json``,
 ``metrics_table.md`` and ``fixed_time_table.md``, and returns the headers and
-rows the report shows (:class:`Tables`).
+rows the report shows, with the unrounded numbers behind them
+(:class:`Tables`; the report writes these into ``report.json``).
 """
 
 from __future__ import annotations
@@ -44,6 +45,13 @@ class Tables(NamedTuple):
         Every metric of every run in the base setting.
     sw_header, sw_rows : list
         The fixed-time check beside the ideal sliding motion.
+    data : dict
+        The unrounded numbers of the tables, JSON-ready: ``rms`` (a list, one
+        entry per row of the RMS table: ``run``, ``label``, ``ours``,
+        ``paper``, ``factor``: the largest per-joint factor between the two,
+        ``trial`` of the search for the row nearest to the paper's),
+        ``readings`` (every reading), ``metrics`` (run -> its metrics) and
+        ``fixed_time`` (one entry per initial error).
     """
 
     rms_header: list[str]
@@ -56,6 +64,7 @@ class Tables(NamedTuple):
     met_rows: list[list[str]]
     sw_header: list[str]
     sw_rows: list[list[str]]
+    data: dict
 
 
 def _fmt_list(xs) -> str:
@@ -125,6 +134,11 @@ def _readings_csv(rows: list[dict]) -> str:
     return _csv(flat)
 
 
+def _factor(ours, paper) -> float | None:
+    """The largest per-joint factor between our RMS and the paper's (None without the paper's)."""
+    return math.exp(readings.distance(tuple(ours), paper)) if paper else None
+
+
 def _clean(o):
     """JSON-ready: non-finite floats become None, tuples lists, other objects strings."""
     if isinstance(o, dict):
@@ -174,10 +188,10 @@ def write_tables(out: Path, st: ReproduceSettings, runs: Runs, verdicts: list[Ve
         "max factor from the paper",
         "peak abs(τ), start-up / steady (N m)",
     ]
-    rms_rows, rms_csv = [], []
+    rms_rows, rms_csv, rms_data = [], [], []
 
     def factor(ours, paper) -> str:
-        return f"{math.exp(readings.distance(tuple(ours), paper)):.3g}x" if paper else "-"
+        return f"{_factor(ours, paper):.3g}x" if paper else "-"
 
     table_runs = [
         ("Case 2, AFoFxNTSM (paper gains)", "case2/AFoFxNTSM", "AFoFxNTSM"),
@@ -207,13 +221,24 @@ def write_tables(out: Path, st: ReproduceSettings, runs: Runs, verdicts: list[Ve
                 **{f"paper_q{j + 1}": (paper[j] if paper else "") for j in range(3)},
             }
         )
+        rms_data.append({"run": key, "label": label, "ours": ours, "paper": paper,
+                         "factor": _factor(ours, paper), "trial": None})  # fmt: skip
     near = data[2].get("nearest_paper_rms", {}).get("ATDENTSM")
     if near:
         m = near[0]["metrics"]
+        label = (
+            f"Case 2, ATDENTSM nearest to the paper's row (search trial "
+            f"{near[0]['trial']}, at {data[2]['provenance']['settings']['horizon']:g} s)"
+        )
+        ours = [m[f"rms{j}_whole"] for j in (1, 2, 3)]
+        rms_data.append(
+            {"run": "nearest_paper_rms/ATDENTSM", "label": label, "ours": ours,
+             "paper": PAPER_RMS["ATDENTSM"], "factor": _factor(ours, PAPER_RMS["ATDENTSM"]),
+             "trial": near[0]["trial"]}
+        )  # fmt: skip
         rms_rows.append(
             [
-                f"Case 2, ATDENTSM nearest to the paper's row (search trial "
-                f"{near[0]['trial']}, at {data[2]['provenance']['settings']['horizon']:g} s)",
+                label,
                 *(f"{m[f'rms{j}_whole']:.4g}" for j in (1, 2, 3)),
                 *(f"{v:.4g}" for v in PAPER_RMS["ATDENTSM"]),
                 factor([m[f"rms{j}_whole"] for j in (1, 2, 3)], PAPER_RMS["ATDENTSM"]),
@@ -326,7 +351,17 @@ def write_tables(out: Path, st: ReproduceSettings, runs: Runs, verdicts: list[Ve
         for r, i in zip(sw0, ideal, strict=True)
     ]
     atomic_write_text(out / "fixed_time_table.md", report.md_table(sw_header, sw_rows))
+    numbers = {
+        "rms": rms_data,
+        "readings": rd,
+        "metrics": {k: m for k, m in base_sums.items() if m.get("status") == "ok"},
+        "fixed_time": [
+            {"initial_error": r["m"], "t_s": r["t_s"], "t_e": r["t_e"], "ideal": i.t_paper,
+             "ideal_delta3_0": i.t_ablation, "peak_tau": r["peak_tau"]}
+            for r, i in zip(sw0, ideal, strict=True)
+        ],
+    }  # fmt: skip
     return Tables(
         rms_header, rms_rows, rms_caption, rd_header, rd_rows, closest_txt,
-        met_header, met_rows, sw_header, sw_rows,
+        met_header, met_rows, sw_header, sw_rows, _clean(numbers),
     )  # fmt: skip
