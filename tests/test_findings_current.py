@@ -15,11 +15,18 @@ line records): on another CPU target the chattering loops round differently
 and single numbers move (measured in ``docs/speed.md``, "Reproducibility and
 rounding"), so there the pages are compared by their structure, every section
 heading and every table's header row. Figures are compared by name only.
+
+The pages are made from the studies' JSON alone: from copies of the two
+folders that hold only their JSON files and figures (no ``.md``, ``.html`` or
+``.csv`` of the package), the tool makes the same pages; and ``report.json``
+holds every block of ``report.md`` (the realism study's JSON is checked the
+same way, quickly, by ``tests/test_findings_from_json.py``).
 """
 
 from __future__ import annotations
 
 import itertools
+import json
 import re
 import shutil
 import subprocess
@@ -28,6 +35,7 @@ from pathlib import Path
 
 import pytest
 
+from fosmc.experiments.report import render_markdown
 from fosmc.sim.platform import compile_platform
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -97,6 +105,23 @@ def reproduced(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.fixture(scope="module")
+def studied(tmp_path_factory) -> Path:
+    """The output folder of a full ``fosmc realism`` of this checkout."""
+    rz = tmp_path_factory.mktemp("realism") / "rz"
+    _fosmc("realism", "--out", str(rz))
+    return rz
+
+
+def _json_only(src: Path, dest: Path) -> Path:
+    """A copy of an output folder that holds only its JSON files and its figures."""
+    dest.mkdir(parents=True)
+    for p in src.iterdir():
+        if p.is_file() and p.suffix in (".json", ".png"):
+            shutil.copyfile(p, dest / p.name)
+    return dest
+
+
 @pytest.mark.slow
 def test_the_findings_page_is_what_a_fresh_full_run_generates(reproduced, tmp_path):
     docs, readme = _generate(tmp_path, reproduced)
@@ -112,11 +137,28 @@ def test_the_findings_page_is_what_a_fresh_full_run_generates(reproduced, tmp_pa
 
 
 @pytest.mark.slow
-def test_the_realism_page_is_what_a_fresh_full_study_generates(reproduced, tmp_path):
-    rz = tmp_path / "rz"
-    _fosmc("realism", "--out", str(rz))
-    docs, _ = _generate(tmp_path, reproduced, "--realism", str(rz), "--no-readme")
+def test_the_realism_page_is_what_a_fresh_full_study_generates(reproduced, studied, tmp_path):
+    docs, _ = _generate(tmp_path, reproduced, "--realism", str(studied), "--no-readme")
     fresh = (docs / "realism.md").read_text(encoding="utf-8")
     committed = (ROOT / "docs" / "realism.md").read_text(encoding="utf-8")
     assert "realism_heatmap.png" in fresh  # the page shows the study's heat map
     _same_page(fresh, committed, "docs/realism.md")
+
+
+@pytest.mark.slow
+def test_the_pages_are_made_from_the_studies_json_alone(reproduced, studied, tmp_path):
+    out, rz = _json_only(reproduced, tmp_path / "out"), _json_only(studied, tmp_path / "rz")
+    left = [p.name for p in (*out.iterdir(), *rz.iterdir()) if p.suffix != ".png"]
+    assert left and all(name.endswith(".json") for name in left)
+    docs, readme = _generate(tmp_path / "whole", reproduced, "--realism", str(studied))
+    docs_j, readme_j = _generate(tmp_path / "json", out, "--realism", str(rz))
+    for page in ("findings.md", "realism.md"):
+        assert (docs_j / page).read_text("utf-8") == (docs / page).read_text("utf-8"), page
+    assert readme_j.read_text("utf-8") == readme.read_text("utf-8")
+
+
+@pytest.mark.slow
+def test_the_report_json_holds_every_block_of_the_report(reproduced):
+    report = json.loads((reproduced / "report.json").read_text(encoding="utf-8"))
+    assert render_markdown(report["blocks"]) == (reproduced / "report.md").read_text("utf-8")
+    assert {"rms", "readings", "metrics", "fixed_time"} <= set(report["tables"])

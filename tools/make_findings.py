@@ -8,21 +8,25 @@ Run:
 
 It writes ``docs/findings.md`` (the paper's claims: the verdicts, what the
 numbers say, the fair search, the readings, the RMS table beside the paper's,
-the fixed-time check, the figures, and the run's ``report.md`` in full), copies
-the figures it shows into ``docs/figures/``, and refreshes the README's
-headline table (between ``<!-- findings:start -->`` and ``<!-- findings:end
--->``). With ``--realism`` it also writes ``docs/realism.md`` from the study's
-``realism.md`` and its figures.
+the fixed-time check, the figures, and the run's report in full), copies the
+figures it shows into ``docs/figures/``, and refreshes the README's headline
+table (between ``<!-- findings:start -->`` and ``<!-- findings:end -->``). With
+``--realism`` it also writes ``docs/realism.md`` from the study's report and
+its figures.
 
-Every number of the pages is read from the run's own files (``verdicts.json``,
-``readings.csv``, ``rms_table.md``, ``metrics_table.md``, ``report.md``,
-``realism.md``): the tables are copied, and the commentary is filled in from
-them. The commentary states conclusions (X is lower than Y, the order flips);
-each is checked against the run, and the script stops, naming the claim, if a
-new run no longer supports it, so that a page never says what its numbers do
-not. The realism commentary is prose written for the run of 2026-12-16: each
-of its numbers is looked up in the new report, and the ones not found are
-listed (a warning) for the prose to be updated.
+Every number of the pages is read from the JSON the studies write, never from
+their Markdown: ``verdicts.json`` (the verdicts, their settings and the fair
+search), ``report.json`` (the blocks the run's report is rendered from and the
+unrounded numbers of its tables), ``realism.json`` (the study's numbers and its
+report's blocks) and ``MANIFEST.json`` (date, platform). The report's tables
+and sections are rendered from those blocks, and the commentary is filled in
+from the numbers. The commentary states conclusions (X is lower than Y, the
+order flips); each is checked against the run, and the script stops, naming
+the claim, if a new run no longer supports it, so that a page never says what
+its numbers do not. The realism commentary is prose written for the run of
+2026-12-16 (two numbers that another platform moves updated for the run of
+2026-12-21): each of its numbers is looked up in the new report, and the ones
+not found are listed (a warning) for the prose to be updated.
 """
 
 from __future__ import annotations
@@ -41,6 +45,7 @@ import readme_tables as rt
 
 from fosmc.experiments.paper.claims import TIE, TOL
 from fosmc.experiments.paper.fair.study import STARTUP_SLACK
+from fosmc.experiments.report import render_markdown
 
 ROOT = Path(__file__).resolve().parents[1]
 START, END = "<!-- findings:start -->", "<!-- findings:end -->"
@@ -62,45 +67,47 @@ def expect(cond: bool, what: str) -> None:
 # --- reading the run's files ------------------------------------------------------
 
 
-def md_sections(text: str, level: int = 2) -> dict[str, str]:
-    """Heading -> body, for the headings of ``level`` in a Markdown text (code fences aside)."""
-    out, title, body, fence = {}, None, [], False
-    mark = "#" * level + " "
-    for line in text.splitlines():
-        fence ^= line.startswith("```")
-        if not fence and line.startswith(mark):
+def load_json(folder: Path, name: str) -> dict:
+    """The JSON file ``name`` of an output folder."""
+    return json.loads((Path(folder) / name).read_text(encoding="utf-8"))
+
+
+def sections(blocks: list) -> dict[str, list]:
+    """Heading -> the blocks under it, for the level-2 headings of a report's blocks."""
+    out: dict[str, list] = {}
+    title = None
+    for b in blocks:
+        if b[0] in ("h1", "h2"):
+            title = b[1] if b[0] == "h2" else None
             if title is not None:
-                out[title] = "\n".join(body).strip() + "\n"
-            title, body = line[len(mark) :].strip(), []
-        else:
-            body.append(line)
-    if title is not None:
-        out[title] = "\n".join(body).strip() + "\n"
+                out[title] = []
+        elif title is not None:
+            out[title].append(b)
     return out
 
 
-def md_rows(text: str) -> list[dict[str, str]]:
-    """The rows of the first Markdown table in ``text``, as dicts keyed by the header."""
-    lines = [x for x in text.splitlines() if x.startswith("|")]
-    split = [[c.strip() for c in re.split(r"(?<!\\)\|", x)[1:-1]] for x in lines]
-    header = split[0]
-    return [dict(zip(header, r, strict=True)) for r in split[2:]]
+def render(blocks: list, figs: set[str], shift: int = 0) -> str:
+    """Markdown of report blocks: headings ``shift`` levels down, copied figures in ``figures/``.
+
+    With ``shift = 0`` and no figure copied, this is the study's own Markdown
+    (``fosmc.experiments.report.render_markdown``).
+    """
+    md = []
+    for b in blocks:
+        kind = b[0]
+        if kind in ("h1", "h2"):
+            md.append("#" * (int(kind[1]) + shift) + " " + b[1] + "\n")
+        elif kind == "fig":
+            name = f"figures/{b[1]}" if b[1] in figs else b[1]
+            md.append(render_markdown([("fig", name, b[2])]))
+        else:
+            md.append(render_markdown([tuple(b)]))
+    return "\n".join(md)
 
 
-def demote(text: str, by: int = 1) -> str:
-    """Headings ``by`` levels down, outside code fences."""
-    out, fence = [], False
-    for line in text.splitlines():
-        fence ^= line.startswith("```")
-        out.append("#" * by + line if not fence and re.match(r"#+ ", line) else line)
-    return "\n".join(out)
-
-
-def relink(text: str, names: set[str]) -> str:
-    """Image links to the figures ``names`` pointed into ``figures/``."""
-    return re.sub(r"\]\(([^)/]+\.png)\)",
-                  lambda m: f"](figures/{m.group(1)})" if m.group(1) in names else m.group(0),
-                  text)  # fmt: skip
+def body(blocks: list, figs: set[str]) -> str:
+    """A section's blocks as Markdown, ending with one newline."""
+    return render(blocks, figs).strip() + "\n"
 
 
 def copy_figures(src: Path, names: list[str], docs: Path) -> set[str]:
@@ -117,8 +124,7 @@ def copy_figures(src: Path, names: list[str], docs: Path) -> set[str]:
 
 def run_date(out: Path) -> str:
     """The date of a run, from its ``MANIFEST.json``."""
-    manifest = json.loads((out / "MANIFEST.json").read_text(encoding="utf-8"))
-    return manifest["date"][:10]
+    return load_json(out, "MANIFEST.json")["date"][:10]
 
 
 def run_platform(out: Path) -> str:
@@ -126,7 +132,7 @@ def run_platform(out: Path) -> str:
 
     A run whose ``MANIFEST.json`` predates the record is ``unknown``.
     """
-    manifest = json.loads((out / "MANIFEST.json").read_text(encoding="utf-8"))
+    manifest = load_json(out, "MANIFEST.json")
     return str(manifest.get("platform", {}).get("fingerprint", "unknown"))
 
 
@@ -186,15 +192,15 @@ def commentary(data: dict, metrics: dict[str, dict]) -> str:
     V = {v["key"]: v for v in data["verdicts"]}
     st = data["settings"]
 
-    def m(run: str, col: str) -> float:
-        return float(metrics[run][col])
+    def m(run: str, key: str) -> float:
+        return float(metrics[run][key])
 
     out = []
     # -- lower RMS, Case 2
     v = V["rms_case2"]
     x = v["values"]
     whole = by_setting(v, "RMS over the whole run")
-    a_set, b_set = m("rms_case2/a", "settling (s)"), m("rms_case2/b", "settling (s)")
+    a_set, b_set = m("rms_case2/a", "settling"), m("rms_case2/b", "settling")
     expect(v["verdict"] == "not reproduced" and x["b_value"] < x["a_value"],
            "ATDENTSM has the lower steady RMS in Case 2")  # fmt: skip
     expect(whole["verdict"] == "reproduced" and a_set < b_set,
@@ -205,11 +211,11 @@ def commentary(data: dict, metrics: dict[str, dict]) -> str:
         f"{g(x['budget']['peak_tau_steady'])} N m, steady chattering "
         f"{g(x['budget']['chattering_steady'])} N m/s), the best ATDENTSM on its front holds a "
         f"steady RMS of {g(x['b_value'])} rad against {g(x['a_value'])} rad for the best "
-        f"AFoFxNTSM ({g(m('case2/AFoFxNTSM', 'RMS steady'), 2)} with the paper's gains): about "
+        f"AFoFxNTSM ({g(m('case2/AFoFxNTSM', 'rms_steady'), 2)} with the paper's gains): about "
         f"{about(x['a_value'] / x['b_value'])} times lower. Over the whole run the order flips "
         f"({whole['measured']}), because the whole-run RMS is mostly the first second: that "
         f"ATDENTSM settles in {b_set:.2f} s against {a_set:.2f} s, with a start-up chattering of "
-        f"{g(m('rms_case2/b', 'chattering start-up'))} N m/s (Figure 9), which no objective of "
+        f"{g(m('rms_case2/b', 'chattering_startup'))} N m/s (Figure 9), which no objective of "
         "the search penalises. After the start-up, AFoFxNTSM's error is not competitive."
     )
     # -- smoother, Case 2 and Case 1
@@ -228,7 +234,7 @@ def commentary(data: dict, metrics: dict[str, dict]) -> str:
         f"{b_b} of {n_b}). In Case 1, FoFxNTSM's best is {g(x1['a_value'])} against ATDENTSM's "
         f"{g(x1['b_value'])} N m/s, robustly; with the paper's gains its s flips sign at "
         f"every control sample (steady chattering "
-        f"{g(m('case1/FoFxNTSM', 'chattering steady (N m/s)'))} N m/s)."
+        f"{g(m('case1/FoFxNTSM', 'chattering_steady'))} N m/s)."
     )
     # -- faster convergence, Case 2
     v = V["convergence_case2"]
@@ -296,14 +302,14 @@ def commentary(data: dict, metrics: dict[str, dict]) -> str:
         "V1 = ½ εᵀε cannot be a Lyapunov function."
     )
     # -- torque
-    paper_peak = m("case2/AFoFxNTSM", "peak start-up (N m)")
-    rival_peak = m("rms_case2/b", "peak start-up (N m)")
+    paper_peak = m("case2/AFoFxNTSM", "peak_tau_startup")
+    rival_peak = m("rms_case2/b", "peak_tau_startup")
     expect(rival_peak < paper_peak, "the tuned ATDENTSM peaks lower than the paper's gains")
     out.append(
         f"**Torque.** The paper's gains spend {g(paper_peak, 4)} N m in one sample at t = 0 (the "
         f"singular term ε(0) t^−α/Γ(1−α)); the fairly tuned ATDENTSM of the RMS claim peaks at "
         f"{g(rival_peak)} N m. After the start-up, every good controller needs about the "
-        f"{g(m('case2/AFoFxNTSM', 'peak steady (N m)'))} N m that the trajectory and gravity "
+        f"{g(m('case2/AFoFxNTSM', 'peak_tau_steady'))} N m that the trajectory and gravity "
         "need."
     )
     return "\n".join(f"- {b}\n" for b in out)
@@ -348,17 +354,18 @@ search with N = 500, the Case 1 FoFxNTSM front was the unconverged one, at 25 %.
 """
 
 
-def readings(out: Path, report: dict[str, str]) -> str:
-    """The readings of what the paper leaves unstated, and how near the nearest come."""
-    rows = rt.readings(out)
+def readings(report: dict, sec: dict[str, list]) -> str:
+    """The readings of what the paper leaves unstated, and how near the nearest come.
+
+    ``report`` is the run's ``report.json``, ``sec`` its blocks by section.
+    """
+    rows = rt.readings(report)
     per = {name: [r for r in rows if r["controller"] == name] for name in ("AFoFxNTSM", "ATDENTSM")}
     n = {len(v) for v in per.values()}
     expect(len(n) == 1, "both controllers ran every reading")
-    best = {k: math.exp(float(v[0]["distance"])) for k, v in per.items()}
-    rms = md_rows((out / "rms_table.md").read_text(encoding="utf-8"))
-    near = next(r for r in rms if "nearest to the paper's row" in r["run"])
-    trial = re.search(r"search trial (\d+)", near["run"])[1]
-    closest = report["Readings of what the paper does not state"].split("\n\n")[0]
+    best = {k: math.exp(v[0]["distance"]) for k, v in per.items()}
+    near = next(r for r in report["tables"]["rms"] if r["trial"] is not None)
+    closest = next(b[1] for b in sec["Readings of what the paper does not state"] if b[0] == "p")
     expect(per["AFoFxNTSM"][0]["initial"] == "offset" and best["AFoFxNTSM"] < 1.05,
            "one reading (an offset q(0)) matches the paper's AFoFxNTSM row within 5 %")  # fmt: skip
     return f"""\
@@ -369,7 +376,7 @@ or 1e-4 s; whole-run or steady RMS) with fixed gains, never tuned toward the
 paper. The nearest readings, with the largest per-joint factor between ours
 and the paper's:
 
-{rt.readings_table(out)}
+{rt.readings_table(report)}
 {closest}
 
 So the paper's AFoFxNTSM row is matched, within
@@ -377,23 +384,21 @@ So the paper's AFoFxNTSM row is matched, within
 joint: q(0) read as an offset from q_d(0), not as the printed q(0) = −0.2 rad,
 which starts joint 3 0.8 rad away. Its ATDENTSM row is not matched by our
 fairly tuned ATDENTSM under any reading (a factor {best["ATDENTSM"]:.3g} at best); among all
-trials of the ATDENTSM search, the nearest to it (trial {trial}, in the RMS table
-below) is within a factor {near["max factor from the paper"].rstrip("x")} with the literal q(0).
+trials of the ATDENTSM search, the nearest to it (trial {near["trial"]}, in the RMS table
+below) is within a factor {near["factor"]:.3g} with the literal q(0).
 """
 
 
 def findings_page(out: Path, docs: Path) -> str:
     """The text of ``docs/findings.md``; copies the run's figures into ``docs/figures``."""
-    data = rt.load(out)
-    report_md = (out / "report.md").read_text(encoding="utf-8")
-    report = md_sections(report_md)
-    metrics = {r["run"]: r for r in md_rows((out / "metrics_table.md").read_text("utf-8"))}
+    data, report = rt.load(out), rt.load_report(out)
+    sec = sections(report["blocks"])
     figs = copy_figures(out, sorted(p.name for p in out.glob("*.png")), docs)
-    rms_md = (out / "rms_table.md").read_text(encoding="utf-8").strip()
+    rms_md = body(sec["RMS tracking error, ours beside the paper's"], figs).strip()
     rest = ["Robustness of each verdict", "All metrics (base setting)", "Figures", "Settings"]
-    full = "\n\n".join(f"### {t}\n\n{relink(demote(report[t], 2), figs)}" for t in rest)
-    claims = relink(report["The paper's claims"], figs)
-    fixed = relink(demote(report["Fixed-time check (not in the paper)"], 1), figs)
+    full = "\n\n".join(f"### {t}\n\n{body(sec[t], figs).strip()}" for t in rest)
+    claims = body(sec["The paper's claims"], figs)
+    fixed = body(sec["Fixed-time check (not in the paper)"], figs).strip()
     return f"""\
 {GENERATED.format(cmd="fosmc reproduce", date=run_date(out), platform=run_platform(out))}
 
@@ -415,7 +420,7 @@ delay, are on [the next page](realism.md).
 {rt.verdict_table(data)}
 ## What the numbers say
 
-{commentary(data, metrics)}
+{commentary(data, report["tables"]["metrics"])}
 ![Pareto fronts, Case 2](figures/pareto_case2.png)
 
 *Case 2: the Pareto fronts of the fair search (steady RMS against steady peak
@@ -431,7 +436,7 @@ gains and the points chosen for the RMS claim marked.*
 {fair_search(data)}
 ## Readings of what the paper leaves unstated
 
-{readings(out, report)}
+{readings(report, sec)}
 ## RMS tracking error, ours beside the paper's
 
 {rms_md}
@@ -500,10 +505,10 @@ divergence.
 
 (2) **On the combined realistic arm the tuned controllers run at the torque
 limit** after start-up (steady peak 186 N m, the joint-2 limit; AFoFxNTSM at
-the paper's gains 157 N m) and chatter at 2.8e3 to 1.3e5 N m/s: a
+the paper's gains 159 N m) and chatter at 2.8e3 to 1.3e5 N m/s: a
 "chatter-free" input survives only as a ratio between controllers, not in
 absolute terms. The tuned AFoFxNTSM tracks better than ATDENTSM there (8.6e-4
-against 1.18e-3 rad, and ATDENTSM spends 19 of 20 s saturated); at the paper's
+against 1.22e-3 rad, and ATDENTSM spends 19 of 20 s saturated); at the paper's
 gains it does not (1.43e-3 rad).
 
 (3) **Gains tuned on the ideal arm are fragile:** at 50 % of the torque limits
@@ -561,20 +566,21 @@ def unfound_numbers(prose: str, report: str) -> list[str]:
 
 def realism_page(rz: Path, docs: Path) -> str:
     """The text of ``docs/realism.md``; copies the study's figures into ``docs/figures``."""
-    meta = json.loads((rz / "realism.json").read_text(encoding="utf-8"))
+    meta = load_json(rz, "realism.json")
     if meta["quick"]:
         raise SystemExit(f"{rz} is a --quick study; the site takes a full one")
-    text = (rz / "realism.md").read_text(encoding="utf-8")
-    sec = md_sections(text)
+    blocks = meta["report"]["blocks"]
     figs = copy_figures(rz, sorted(p.name for p in rz.glob("*.png")), docs)
-    realistic = sec["realistic PUMA: every controller"].split("\n\n")[0]
-    missing = unfound_numbers(REALISM_INTRO + REALISM_CONCLUSIONS, text)
+    label = next(c["label"] for c in meta["conditions"] if c["key"] == "realistic")
+    realistic = next(b for b in sections(blocks)[f"{label}: every controller"] if b[0] == "table")
+    realistic = render_markdown([tuple(realistic)])
+    missing = unfound_numbers(REALISM_INTRO + REALISM_CONCLUSIONS, render(blocks, set()))
     if missing:
         print("make_findings: numbers of the realism commentary not found in the new report "
               f"(update the prose in tools/make_findings.py): {', '.join(missing)}",
               file=sys.stderr)  # fmt: skip
-    body = text.split("\n", 1)[1]  # the report's own title goes
-    body = relink(demote(body, 1), figs)
+    assert blocks[0][0] == "h1"  # the report's own title goes
+    full = "\n" + render(blocks[1:], figs, shift=1).removesuffix("\n")
     return f"""\
 {GENERATED.format(cmd="fosmc realism", date=run_date(rz), platform=run_platform(rz))}
 
@@ -613,7 +619,7 @@ that flip and how to repeat the check are in
 A verdict here that rests on one such number is only as firm as that number.
 
 ## The study's report, in full
-{body}
+{full}
 """
 
 

@@ -6,13 +6,13 @@ The tables are the verdicts (claim, verdict, what it depends on), the
 convergence of the fair search, and the readings nearest to the paper's RMS.
 ``tools/make_findings.py`` builds the site's findings page and the README's
 headline table from the same functions, so that their numbers are those of a
-real run.
+real run. They read the run's JSON (``verdicts.json``, ``report.json``), never
+its Markdown.
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 from pathlib import Path
@@ -23,6 +23,14 @@ from fosmc.experiments.report import md_table
 def load(out: Path) -> dict:
     """The ``verdicts.json`` of the reproduction in ``out``; a quick run is refused."""
     data = json.loads((Path(out) / "verdicts.json").read_text(encoding="utf-8"))
+    if data["quick"]:
+        raise SystemExit(f"{out} is a --quick run; the README and the site take a full run")
+    return data
+
+
+def load_report(out: Path) -> dict:
+    """The ``report.json`` of the reproduction in ``out`` (its blocks and its tables' numbers)."""
+    data = json.loads((Path(out) / "report.json").read_text(encoding="utf-8"))
     if data["quick"]:
         raise SystemExit(f"{out} is a --quick run; the README and the site take a full run")
     return data
@@ -56,22 +64,26 @@ def convergence_table(data: dict) -> str:
                      "search time (s)"], conv)  # fmt: skip
 
 
-def readings(out: Path) -> list[dict]:
-    """The finished rows of ``readings.csv``, nearest to the paper's RMS first."""
-    with open(Path(out) / "readings.csv", encoding="utf-8") as fh:
-        rd = [r for r in csv.DictReader(fh) if r["distance"] not in ("", "nan")]
-    return sorted(rd, key=lambda r: float(r["distance"]))
+def readings(report: dict) -> list[dict]:
+    """The finished readings of a ``report.json``, nearest to the paper's RMS first."""
+    rd = [r for r in report["tables"]["readings"] if r["distance"] is not None]
+    return sorted(rd, key=lambda r: r["distance"])
 
 
-def readings_table(out: Path, per_controller: int = 4) -> str:
+def _text(x) -> str:
+    """A setting as ``readings.csv`` writes it (a float by its repr)."""
+    return repr(x) if isinstance(x, float) else str(x)
+
+
+def readings_table(report: dict, per_controller: int = 4) -> str:
     """The readings nearest to the paper's RMS rows, ``per_controller`` of each."""
-    rd = readings(out)
+    rd = readings(report)
     best = []
     for name in ("AFoFxNTSM", "ATDENTSM"):
         mine = [r for r in rd if r["controller"] == name][:per_controller]
-        best += [[name, r["initial"], r["horizon"], r["control_dt"], r["window"],
-                  *(f"{float(r[f'rms{j}']):.4g}" for j in (1, 2, 3)),
-                  f"{math.exp(float(r['distance'])):.3g}x"] for r in mine]  # fmt: skip
+        best += [[name, r["initial"], _text(r["horizon"]), _text(r["control_dt"]), r["window"],
+                  *(f"{x:.4g}" for x in r["rms"]),
+                  f"{math.exp(r['distance']):.3g}x"] for r in mine]  # fmt: skip
     return md_table(["controller", "initial state", "horizon (s)", "control_dt (s)", "window",
                      "RMS q1", "RMS q2", "RMS q3", "max factor from the paper"], best)  # fmt: skip
 
@@ -84,7 +96,7 @@ def main() -> None:
     data = load(out)
     print(verdict_table(data))
     print(convergence_table(data))
-    print(readings_table(out))
+    print(readings_table(load_report(out)))
 
 
 if __name__ == "__main__":
