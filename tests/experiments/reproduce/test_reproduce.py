@@ -22,8 +22,8 @@ from fosmc.sim.platform import compile_platform
 QUICK = ReproduceSettings.quick()
 EXPECTED = [f"fig{n:02d}.png" for n in FIGURES] + [
     "MANIFEST.json", "fixed_time.png", "fixed_time_table.md", "metrics_table.md", "pareto.csv",
-    "pareto_case1.png", "pareto_case2.png", "readings.csv", "report.html", "report.md",
-    "rms_table.csv", "rms_table.md", "verdicts.json",
+    "pareto_case1.png", "pareto_case2.png", "readings.csv", "report.html", "report.json",
+    "report.md", "rms_table.csv", "rms_table.md", "verdicts.json",
 ]  # fmt: skip
 
 
