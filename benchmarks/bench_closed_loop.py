@@ -28,6 +28,7 @@ import time
 import numpy as np
 
 import fosmc
+from _against import alternate
 from fosmc import control, fractional, robots, scenarios
 from fosmc.robots.pinocchio_bridge import to_pinocchio
 
@@ -146,20 +147,7 @@ print(best)
 
 def against(rev: str, rounds: int, repeat: int) -> None:
     """Warm loop time of this checkout and of git revision ``rev``, alternated."""
-    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    with tempfile.TemporaryDirectory() as tmp:
-        archive = subprocess.run(["git", "-C", here, "archive", rev], capture_output=True,
-                                 check=True).stdout  # fmt: skip
-        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
-        trees = {"this checkout": os.path.join(here, "src"), rev: os.path.join(tmp, "src")}
-        times: dict[str, list[float]] = {k: [] for k in trees}
-        for _ in range(rounds):
-            for name, src in trees.items():
-                env = {**os.environ, "PYTHONPATH": src,
-                       "FOSMC_CACHE_DIR": os.path.join(tmp, "cache-" + str(len(name)))}  # fmt: skip
-                cmd = [sys.executable, "-c", WARM.format(repeat=repeat)]
-                out = subprocess.run(cmd, capture_output=True, text=True, check=True, env=env)
-                times[name].append(float(out.stdout.strip().splitlines()[-1]))
+    times = alternate(rev, WARM.format(repeat=repeat), rounds)
     print(
         f"\n### Warm loop, Case 2, AFoFxNTSM, AKB PUMA, 20 s at dt = control_dt = 1e-4 "
         f"(best of {repeat}, {rounds} alternating rounds)\n"

@@ -20,12 +20,11 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
 
+from _against import alternate
 from fosmc.experiments.runs import Executor
 from fosmc.experiments.sweep import Sweep, read_rows, run_sweep
 
@@ -35,7 +34,9 @@ POOL = """
 import os, sys, tempfile, time
 try:
     from fosmc.experiments.sweep import Sweep, run_sweep
-    from fosmc.experiments.runs import Executor
+    from _against import alternate
+
+from fosmc.experiments.runs import Executor
     kw = lambda **k: {{"executor": Executor(**k)}}
 except ImportError:
     from fosmc.experiments.sweep import Sweep, run_sweep
@@ -52,20 +53,7 @@ print(time.perf_counter() - t0)
 
 def against(rev: str, rounds: int, n: int, horizon: float) -> None:
     """Wall time of the pool sweep of this checkout and of ``rev``, alternated."""
-    here = Path(__file__).resolve().parents[1]
-    with tempfile.TemporaryDirectory() as tmp:
-        archive = subprocess.run(["git", "-C", str(here), "archive", rev], capture_output=True,
-                                 check=True).stdout  # fmt: skip
-        subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
-        trees = {"this checkout": here / "src", rev: Path(tmp) / "src"}
-        times: dict[str, list[float]] = {k: [] for k in trees}
-        for _ in range(rounds):
-            for i, (name, src) in enumerate(trees.items()):
-                env = {**os.environ, "PYTHONPATH": str(src),
-                       "FOSMC_CACHE_DIR": os.path.join(tmp, f"cache-{i}")}  # fmt: skip
-                cmd = [sys.executable, "-c", POOL.format(n=n, h=horizon)]
-                out = subprocess.run(cmd, capture_output=True, text=True, check=True, env=env)
-                times[name].append(float(out.stdout.strip().splitlines()[-1]))
+    times = alternate(rev, POOL.format(n=n, h=horizon), rounds)
     print(f"\n### Pool sweep, {n} runs of Case 2 ({horizon:g} s), {rounds} alternating rounds\n")
     print("| code | best (s) | all rounds (s) |")
     print("|---|---|---|")
