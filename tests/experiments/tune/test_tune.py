@@ -3,6 +3,7 @@
 import tomllib
 
 from fosmc.cli import main
+from fosmc.experiments.runs import Executor
 from fosmc.experiments.sweep import read_toml
 from fosmc.experiments.tune import objective_value, read_config, tune
 
@@ -54,9 +55,9 @@ def test_the_trials_depend_on_the_batch_not_on_who_scores_them(tmp_path):
     cfg.write_text(
         CFG.replace("horizon = 1.0", "horizon = 0.3").replace("trials = 6", "trials = 4")
     )
-    tune(cfg, tmp_path / "one", batch=2, workers=1)
-    tune(cfg, tmp_path / "pool", batch=2, workers=2)
-    tune(cfg, tmp_path / "dask", batch=2, workers=2, scheduler="local")
+    tune(cfg, tmp_path / "one", batch=2)
+    tune(cfg, tmp_path / "pool", batch=2, executor=Executor(workers=2))
+    tune(cfg, tmp_path / "dask", batch=2, executor=Executor("local", workers=2))
     assert _trials(tmp_path / "pool") == _trials(tmp_path / "one")
     assert _trials(tmp_path / "dask") == _trials(tmp_path / "one")
     # each objective was told to its own trial: recompute the last one from its gains

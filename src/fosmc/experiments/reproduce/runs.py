@@ -23,7 +23,6 @@ from ...sim import Bounds, SimulationResult
 from ...simulation import simulate
 from ..paper import claims, fair, readings
 from ..paper.robustness import Setting, run_summaries, toggles
-from ..runs.runner import Executor
 from .settings import ReproduceSettings
 
 __all__ = ["Runs", "run_all"]
@@ -225,8 +224,7 @@ def run_all(st: ReproduceSettings, tick: Callable[[str], None]) -> Runs:
         results[(kind, arg)] = value
         tick(f"robustness: {arg.label}" if kind == "toggle" else kind)
 
-    executor = Executor("serial" if st.workers == 0 else None, max(st.workers, 1), batch_size=1)
-    executor.map(_task, [(kind, st, unique, alias, arg) for kind, arg in plan], done)
+    st.executor().map(_task, [(kind, st, unique, alias, arg) for kind, arg in plan], done)
     base_u, kept = results[("base", None)]
     sweeps = {label: results[("sweep", v)] for label, v in sweeps_spec.items()}
     rerun = {t: _expand(results[("toggle", t)], alias) for kind, t in plan if kind == "toggle"}

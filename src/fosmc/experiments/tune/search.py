@@ -150,10 +150,8 @@ def tune(
     out: str | Path,
     *,
     trials: int | None = None,
-    workers: int = 1,
     batch: int = 1,
-    scheduler: str | None = None,
-    quiet: bool = False,
+    executor: Executor | None = None,
     restart: bool = False,
     progress: Callable[[int, int], None] | None = None,
     log: Callable[[str], None] | None = None,
@@ -168,18 +166,14 @@ def tune(
         Output folder; holds ``tune.db``, the study's storage, and ``tune.json``.
     trials : int, optional
         Total completed trials to reach, >= 1 (overrides ``[tune] trials``).
-    workers : int
-        Processes that score the trials of a round (a pool, or a Dask
-        LocalCluster with ``scheduler="local"``), >= 1.
     batch : int
         Trials asked of the sampler per round, >= 1; the trials depend on it
-        (and on the seed), not on ``workers`` or ``scheduler``. Default 1: each
-        trial is asked after the one before it has been told, the sequential
-        search; more workers than ``batch`` have nothing to do.
-    scheduler : None, "serial", "local" or "tcp://host:port"
-        Where the trials are scored (:class:`~fosmc.experiments.runs.Executor`).
-    quiet : bool
-        Kept for compatibility; progress goes to ``progress``.
+        (and on the seed), not on the executor. Default 1: each trial is
+        asked after the one before it has been told, the sequential search;
+        more workers than ``batch`` have nothing to do.
+    executor : Executor, optional
+        Who scores the trials of a round (:class:`~fosmc.experiments.runs.Executor`:
+        a pool, or Dask); default this process.
     restart : bool
         Discard the folder's study and outputs and start over.
     progress : callable, optional
@@ -206,16 +200,14 @@ def tune(
         If a worker fails, or no trial gave a finite objective (then
         ``best_gains.toml`` is not written).
     """
-    del quiet
     if trials is not None and (not isinstance(trials, int) or isinstance(trials, bool)
                                or trials < 1):  # fmt: skip
         raise ValueError(f"trials must be an integer >= 1, got {trials!r}")
-    if not isinstance(workers, int) or isinstance(workers, bool) or workers < 1:
-        raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
     if not isinstance(batch, int) or isinstance(batch, bool) or batch < 1:
         raise ValueError(f"batch must be an integer >= 1, got {batch!r}")
-    remote = scheduler not in (None, "serial", "local")
-    executor = Executor(scheduler, None if remote else min(workers, batch), batch_size=1)
+    executor = Executor("serial") if executor is None else executor
+    if not isinstance(executor, Executor):
+        raise TypeError(f"executor must be a fosmc.experiments.runs.Executor, got {executor!r}")
     optuna = require("optuna", "tune", "fosmc tune")
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     config = Path(config)
