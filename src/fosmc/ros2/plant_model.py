@@ -4,7 +4,11 @@
 period under a held torque (zero-order hold), as :func:`fosmc.simulate` does:
 RK4 substeps of ``dt`` on the robot's compiled forward dynamics, with the
 scenario's τ_f + τ_d evaluated at every RK4 stage (engine ``"fosmc"``), or
-``mj_step`` with MuJoCo's RK4 (engine ``"mujoco"``). The drive's model is the
+``mj_step`` with MuJoCo's RK4 (engine ``"mujoco"``, as :func:`fosmc.simulate`'s
+mujoco engine steps: τ_f + τ_d − T_c sign(q̇) added at every stage by MuJoCo's
+passive callback, which is global to the process, so a plant installs its own
+only around its own steps and puts the previous one back; a robot without links,
+such as the AKB PUMA 560, is refused). The drive's model is the
 simulator's: the torque is saturated at ``tau_max``, and the state it reports
 is what a :class:`fosmc.sim.Sensor` measures (encoder rounding, the seeded
 noise of :func:`fosmc.simulate`, velocity measured or by filtered difference).
@@ -14,6 +18,7 @@ Nothing here knows about ROS.
 from __future__ import annotations
 
 import math
+import threading
 
 import numpy as np
 from numba import njit
@@ -24,6 +29,7 @@ __all__ = ["ENGINES", "PlantModel"]
 
 ENGINES = ("fosmc", "mujoco")
 _STEPPERS: dict = {}  # (forward, mass_bias, external) -> the compiled control period
+_MJ_LOCK = threading.Lock()  # one MuJoCo plant steps at a time (mjcb_passive is global)
 
 
 def _stepper(fwd, mb, ext):
@@ -143,8 +149,16 @@ class PlantModel:
 
     def _mujoco_setup(self) -> None:
         from .. import mujoco as mj  # MissingExtraError without fosmc[mujoco]
+        from ..robots import DHRobot, URDFRobot
         from ..scenarios import no_external
 
+        if not isinstance(self.robot, (URDFRobot, DHRobot)):
+            what = type(self.robot).__name__
+            why = (" is the AKB PUMA 560's closed form of lumped inertial constants, with no "
+                   "links: use engine 'fosmc', or robot puma560-urdf" if what == "Puma560"
+                   else " has no links: use engine 'fosmc'")  # fmt: skip
+            raise ValueError(f"engine 'mujoco' needs a robot with links (puma560-urdf, ur5, "
+                             f"panda or a .urdf file); {what}{why}")  # fmt: skip
         plant = mj.load(self.robot, dt=self.dt)
         order = mj.joint_order(self.robot, plant.model)
         if not np.array_equal(order, np.arange(self.n_dof)):
@@ -154,7 +168,7 @@ class PlantModel:
         mj.configure(self._m, self.dt)
         self.joint_names = list(getattr(plant.robot, "joint_names", []) or []) or None
         sc, coulomb = self.scenario, np.asarray(plant.robot.coulomb, dtype=float)
-        self._callback = None
+        self._callback = None  # installed only around this plant's mj_step (see advance)
         if sc.external is not no_external or np.any(coulomb != 0):
             buf = np.zeros(self.n_dof)
 
@@ -163,7 +177,6 @@ class PlantModel:
                 d.qfrc_passive[:] += buf - coulomb * np.sign(d.qvel)
 
             self._callback = passive
-            self._mj.set_mjcb_passive(passive)  # this process's one MuJoCo loop
 
     def reset(self) -> None:
         """Back to the scenario's initial state at t = 0 (the sensor and its noise too)."""
@@ -237,11 +250,17 @@ class PlantModel:
             self._advance(self._pp, self.scenario.external_params, base, self.dt, self.ratio,
                           self.q, self.qd, applied, *self._ws)  # fmt: skip
         else:
-            d = self._d
-            for j in range(self.ratio):
-                d.time = (base + j) * self.dt
-                d.qfrc_applied[:] = applied
-                self._mj.mj_step(self._m, d)
+            d, mj = self._d, self._mj
+            with _MJ_LOCK:  # MuJoCo's callback is the process's: this plant's, for its steps
+                previous = mj.get_mjcb_passive()
+                mj.set_mjcb_passive(self._callback)
+                try:
+                    for j in range(self.ratio):
+                        d.time = (base + j) * self.dt
+                        d.qfrc_applied[:] = applied
+                        mj.mj_step(self._m, d)
+                finally:
+                    mj.set_mjcb_passive(previous)
             self.q[:], self.qd[:] = d.qpos, d.qvel
         self.ticks += 1
         if not (np.all(np.isfinite(self.q)) and np.all(np.isfinite(self.qd))):
