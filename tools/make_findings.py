@@ -153,9 +153,8 @@ def by_setting(v: dict, prefix: str) -> dict:
 
 def budget_counts(entry: dict) -> tuple[int, int, int, int]:
     """(a better, b better, tie, budgets) of an "every budget of the fronts" entry."""
-    m = re.search(r"better at (\d+), \S+ at (\d+), tie at (\d+)", entry["measured"])
-    n = re.search(r"\((\d+) budgets\)", entry["setting"])
-    return int(m[1]), int(m[2]), int(m[3]), int(n[1])
+    c = entry["counts"]
+    return int(c["a"]), int(c["b"]), int(c["tie"]), int(c["budgets"])
 
 
 # --- the findings page -------------------------------------------------------------

@@ -60,7 +60,7 @@ def main() -> None:
     else:
         from distributed import LocalCluster
 
-        with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster:
+        with LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=":0") as cluster:
             dask = run_sweep(
                 sw,
                 args.out / "sweep-dask",

@@ -84,7 +84,7 @@ def test_ctrl_c_stops_tune_at_once_and_the_study_resumes_to_the_asked_total(tmp_
     """Fault: SIGINT to the group of `fosmc tune --workers 2`."""
     cfg = write(tmp_path, SMALL_TUNE.format(horizon=0.5, trials=2000))
     out = tmp_path / "out"
-    proc = start("tune", str(cfg), "--out", str(out), "--workers", "2", "--quiet")
+    proc = start("tune", str(cfg), "--out", str(out), "--batch", "2", "--workers", "2", "--quiet")
     db = out / "tune.db"
     if not wait_for(lambda: db.exists() and _trials(db).get("COMPLETE", 0) >= 2, 120, 0.3):
         _interrupt(proc)  # pragma: no cover - a failure: clean up
@@ -121,14 +121,15 @@ def test_sigkill_of_a_sweep_leaves_no_worker(tmp_path):
 
 
 def test_sigkill_of_tune_leaves_no_worker_and_the_resumed_study_never_overshoots(tmp_path):
-    """Fault: SIGKILL of `fosmc tune --workers 2`; no survivor; resuming gives the asked total."""
+    """Fault: SIGKILL of `fosmc tune --batch 2 --workers 2`; no survivor; the resumed study
+    gives the asked total."""
     cfg = write(tmp_path, SMALL_TUNE.format(horizon=0.5, trials=2000))
     out = tmp_path / "out"
     db = out / "tune.db"
-    proc = start("tune", str(cfg), "--out", str(out), "--workers", "2", "--quiet")
+    proc = start("tune", str(cfg), "--out", str(out), "--batch", "2", "--workers", "2", "--quiet")
     _kill_parent_and_check(proc, lambda: db.exists() and _trials(db).get("COMPLETE", 0) >= 2, 2)
     asked = _trials(db)["COMPLETE"] + 3
-    r = run("tune", str(cfg), "--out", str(out), "--workers", "2", "--quiet",
+    r = run("tune", str(cfg), "--out", str(out), "--batch", "2", "--workers", "2", "--quiet",
             "--trials", str(asked))  # fmt: skip
     assert r.returncode == 0, r.stderr
     time.sleep(1.0)  # an orphan would go on adding trials

@@ -80,7 +80,12 @@ def test_verdicts_json_is_complete(quick_run):
         assert v["verdict"].endswith("(quick run)")
         assert v["robustness"], v["key"]
         for r in v["robustness"]:
-            assert set(r) == {"setting", "verdict", "measured"}
+            every = r["setting"].startswith("every budget of the fronts")
+            assert set(r) == {"setting", "verdict", "measured"} | ({"counts"} if every else set())
+            if every:  # the counts as data, beside the sentence that states them
+                c = r["counts"]
+                assert c["a"] + c["b"] + c["tie"] <= c["budgets"]
+                assert f"better at {c['a']}," in r["measured"]
         assert v["robust"] == all(r["verdict"] == v["verdict"] for r in v["robustness"])
     assert set(data["fair_search"]) == {"1", "2"}
 

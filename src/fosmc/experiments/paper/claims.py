@@ -265,6 +265,7 @@ def comparative_verdict(
             "verdict": vd.claim_from_outcome(c.outcome),
             "measured": f"{spec.a} better at {c.a_wins}, {spec.b} at {c.b_wins}, tie at {c.ties}; "
             f"{spec.b}/{spec.a} from {_fmt(c.ratio_min)} to {_fmt(c.ratio_max)}",
+            "counts": {"a": c.a_wins, "b": c.b_wins, "tie": c.ties, "budgets": c.n_budgets},
         }
     )
     # the fronts after N trials

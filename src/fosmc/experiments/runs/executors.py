@@ -225,7 +225,8 @@ def _map_dask(fn: Callable, tasks: Sequence[tuple], done: Callable[[Any], None],
             if scheduler == "local":
                 cluster = distributed.LocalCluster(
                     n_workers=workers, threads_per_worker=1, processes=True,
-                    dashboard_address=None, silence_logs=logging.ERROR,
+                    dashboard_address=":0",  # a free port: 8787 may be another cluster's
+                    silence_logs=logging.ERROR,
                 )  # fmt: skip
                 client = distributed.Client(cluster)
             else:
