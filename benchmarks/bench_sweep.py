@@ -34,9 +34,7 @@ POOL = """
 import os, sys, tempfile, time
 try:
     from fosmc.experiments.sweep import Sweep, run_sweep
-    from _against import alternate
-
-from fosmc.experiments.runs import Executor
+    from fosmc.experiments.runs import Executor
     kw = lambda **k: {{"executor": Executor(**k)}}
 except ImportError:
     from fosmc.experiments.sweep import Sweep, run_sweep
