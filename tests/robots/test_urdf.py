@@ -156,15 +156,14 @@ def test_every_controller_runs_on_a_six_dof_arm(name):
 
 def test_compare_and_sweep_on_a_urdf_robot(tmp_path):
     from fosmc.experiments import compare
-    from fosmc.experiments.sweep.config import Sweep
-    from fosmc.experiments.sweep.study import run_sweep
-    from fosmc.experiments.sweep.tables import read_rows
+    from fosmc.experiments.runs import Executor
+    from fosmc.experiments.sweep import Sweep, read_rows, run_sweep
 
     robot = _ur5()
     rows, _ = compare(horizon=0.5, robot=robot, names=["AFoFxNTSM", "ComputedTorquePD"])
     assert [len(r.rms) for r in rows] == [6, 6] and all(r.status == "ok" for r in rows)
     sw = Sweep(controller="ComputedTorquePD", robot="ur5", runs=2, horizon=0.3, perturbation=0.2)
-    run_sweep(sw, tmp_path, scheduler="serial")
+    run_sweep(sw, tmp_path, executor=Executor(scheduler="serial"))
     got = read_rows(tmp_path)
     assert [r["status"] for r in got] == ["ok", "ok"] and "rms.q6" in got[0]
     assert got[0]["rms.q1"] != got[1]["rms.q1"]
