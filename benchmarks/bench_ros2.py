@@ -81,6 +81,8 @@ def run(executor: str, duration: float, rate: float, domain: int, folder: Path) 
 
 
 def main() -> int:
+    if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:  # started as a background job:
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # the nodes get Ctrl-C back
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="3 s per executor")
     ap.add_argument("--duration", type=float, default=60.0, help="s per executor (default 60)")

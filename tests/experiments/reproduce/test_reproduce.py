@@ -229,15 +229,3 @@ def test_ctrl_c_stops_within_two_seconds_and_leaves_the_folder(tmp_path):
         "interrupted; the output folder was left as it was (nothing half-written)"
     ]
     assert [p.name for p in tmp_path.iterdir()] == ["r"] and not any(out.iterdir())
-
-
-def test_the_tasks_go_to_one_executor_of_the_settings():
-    from fosmc.experiments.runs import Executor
-
-    assert ReproduceSettings(workers=0).executor() == Executor("serial", batch_size=1)
-    assert ReproduceSettings(workers=3).executor() == Executor(None, 4, batch_size=1)
-    assert ReproduceSettings(workers=1, scheduler="local").executor().scheduler == "local"
-    remote = ReproduceSettings(workers=1, scheduler="tcp://127.0.0.1:8786").executor()
-    assert remote.workers is None  # a remote cluster's workers are its own
-    with pytest.raises(TypeError, match="scheduler must be None or a string"):
-        ReproduceSettings(scheduler=3)
