@@ -120,8 +120,17 @@ class Peer:
         self.node.create_subscription(self.r.JointState, topic, self.states.append,
                                       self.r.RELIABLE)  # fmt: skip
 
-    def publisher(self, kind, topic: str):
-        return self.node.create_publisher(kind, topic, self.r.RELIABLE)
+    def publisher(self, kind, topic: str, *, matched: bool = False):
+        """A reliable publisher; with ``matched``, once a subscriber has been discovered.
+
+        DDS drops what is published before discovery has matched the two ends, so a
+        test that sends a few messages once (and no handshake) must wait for the match.
+        """
+        pub = self.node.create_publisher(kind, topic, self.r.RELIABLE)
+        if matched:
+            self.spin_until(lambda: pub.get_subscription_count() > 0)
+            self.spin_for(0.2)  # the subscriber's side of the match too
+        return pub
 
     def spin_until(self, cond, timeout: float = TIMEOUT) -> None:
         end = time.monotonic() + timeout

@@ -136,7 +136,7 @@ def test_bad_commands_are_refused_by_the_plant_which_goes_on(nodes, peer):
     peer.listen_states()
     peer.spin_until(lambda: len(peer.states) > 0)
     assert list(peer.states[0].name) == NAMES and peer.states[0].header.stamp.sec == 0
-    pub = peer.publisher(peer.r.Float64MultiArray, "/effort_controller/commands")
+    pub = peer.publisher(peer.r.Float64MultiArray, "/effort_controller/commands", matched=True)
     for data in ([1.0, 2.0], [1.0, float("nan"), 0.0], []):
         pub.publish(peer.r.Float64MultiArray(data=data))
     out = nodes.wait_for_line(p, "(3 so far)")
