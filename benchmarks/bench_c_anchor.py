@@ -285,7 +285,7 @@ def compare(res, c: dict[str, np.ndarray]) -> Difference:
     up to 1e-2 of its peak (δ6 D^α1 sign(s) alone by ~0.05 N m). None does in
     this run; if one did, this check would fail and say so. A wrong term
     anywhere moves q by far more than the bound (tests/test_c_anchor.py
-    perturbs one inertia constant by 1e-9 relative and sees it).
+    changes one inertia constant, a gain or an SOE kernel by 1e-8 relative and sees each).
 
     Parameters
     ----------
