@@ -25,6 +25,7 @@ import dataclasses
 import numpy as np
 
 from . import verdicts as vd
+from .fair.fronts import usable
 from .fair.space import build_controller
 from .robustness import Setting
 
@@ -145,6 +146,14 @@ def _value(rec: dict, key: str) -> float:
     return float(m[key]) if m.get("status") == "ok" else np.inf
 
 
+def _candidate(rec: dict, spec: Comparative) -> bool:
+    """A finished record whose target and constrained metrics may decide (:func:`usable`)."""
+    m = rec["metrics"]
+    return m.get("status") == "ok" and all(
+        usable(m.get(k)) for k in (spec.target, *spec.constrained)
+    )
+
+
 def choose(records: list[dict], spec: Comparative, budget: dict) -> dict | None:
     """The record of best ``spec.target`` within ``budget`` (+ :data:`TOL`) on the constrained.
 
@@ -161,11 +170,14 @@ def choose(records: list[dict], spec: Comparative, budget: dict) -> dict | None:
     -------
     dict or None
         The chosen record, or None if no record of the front is within the budget.
+        A record with a NaN or negative target or constrained metric is never
+        chosen (:func:`fosmc.experiments.paper.fair.fronts.usable`), nor is any
+        record when the budget itself is NaN.
     """
     ok = [
         r
         for r in records
-        if r["metrics"].get("status") == "ok"
+        if _candidate(r, spec)
         and all(_value(r, k) <= budget[k] * (1 + TOL) for k in spec.constrained)
     ]
     return min(ok, key=lambda r: _value(r, spec.target)) if ok else None
@@ -173,7 +185,7 @@ def choose(records: list[dict], spec: Comparative, budget: dict) -> dict | None:
 
 def _matrix(records: list[dict], spec: Comparative) -> np.ndarray:
     cols = (spec.target, *spec.constrained)
-    rows = [[_value(r, k) for k in cols] for r in records if r["metrics"].get("status") == "ok"]
+    rows = [[_value(r, k) for k in cols] for r in records if _candidate(r, spec)]
     return np.array(rows, dtype=float).reshape(-1, len(cols))
 
 

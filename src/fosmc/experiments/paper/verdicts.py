@@ -53,12 +53,16 @@ def best_within(
     Returns
     -------
     float
-        The best target value, or ``inf`` if no row is within the budget.
+        The best target value, or ``inf`` if no row is within the budget. A row
+        with a NaN or negative value in the target or a constrained column is
+        never taken: such a value cannot be a best point.
     """
     p = np.asarray(points, dtype=float)
     if p.size == 0:
         return np.inf
-    ok = np.all(p[:, list(constrained)] <= np.asarray(budget) * (1.0 + tol), axis=1)
+    cols = p[:, [target, *constrained]]
+    sane = np.all(~np.isnan(cols) & (cols >= 0), axis=1)
+    ok = sane & np.all(p[:, list(constrained)] <= np.asarray(budget) * (1.0 + tol), axis=1)
     return float(p[ok, target].min()) if np.any(ok) else np.inf
 
 

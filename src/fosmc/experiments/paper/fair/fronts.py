@@ -24,6 +24,7 @@ __all__ = [
     "hypervolume",
     "nearest_to",
     "pareto_mask",
+    "usable",
     "within_budget",
 ]
 
@@ -36,8 +37,29 @@ def _objectives(m: dict) -> tuple[float, float, float]:
     return tuple(float(m[k]) for k in metrics.OBJECTIVES)  # type: ignore[return-value]
 
 
+def usable(x: object) -> bool:
+    """True if ``x`` is a metric that may decide a choice: a number >= 0, not NaN.
+
+    +inf is usable (a run that never settles; it is never chosen over a finite
+    value); NaN, -inf, a negative number or a non-number is not, wherever it came
+    from, so that it can never be picked as the best point of a front.
+
+    Parameters
+    ----------
+    x : object
+        A metric's value.
+
+    Returns
+    -------
+    bool
+    """
+    if isinstance(x, bool) or not isinstance(x, int | float | np.floating | np.integer):
+        return False
+    return not math.isnan(x) and x >= 0
+
+
 def feasible(rec: dict) -> bool:
-    """True if the run finished and kept within its start-up cap (if it has one).
+    """True if the run finished, kept within its start-up cap, and has usable objectives.
 
     Parameters
     ----------
@@ -47,11 +69,16 @@ def feasible(rec: dict) -> bool:
     Returns
     -------
     bool
-        Whether the record may be on a front.
+        Whether the record may be on a front: its objectives and start-up peak
+        are finite and :func:`usable`.
     """
     m = rec["metrics"]
-    cap = m.get("startup_cap", math.inf)
-    return m.get("status") == "ok" and m.get("peak_tau_startup", 0.0) <= cap
+    if m.get("status") != "ok":
+        return False
+    values = [m.get(k) for k in metrics.OBJECTIVES] + [m.get("peak_tau_startup", 0.0)]
+    if not all(usable(v) and math.isfinite(v) for v in values):
+        return False
+    return m.get("peak_tau_startup", 0.0) <= m.get("startup_cap", math.inf)
 
 
 def pareto_mask(points: np.ndarray) -> np.ndarray:
@@ -223,9 +250,14 @@ def nearest_to(records: list[dict], rms_target: tuple[float, ...]) -> list[dict]
     Returns
     -------
     list of dict
-        The finished records, nearest first.
+        The finished records with a finite whole-run RMS > 0 on every joint, nearest first.
     """
-    ok = [r for r in records if r["metrics"].get("status") == "ok"]
+
+    def finite_rms(r):
+        v = [r["metrics"].get(f"rms{j + 1}_whole") for j in range(len(rms_target))]
+        return all(usable(x) and 0 < x < math.inf for x in v)
+
+    ok = [r for r in records if r["metrics"].get("status") == "ok" and finite_rms(r)]
 
     def dist(r):
         return max(

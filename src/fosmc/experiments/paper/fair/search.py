@@ -60,6 +60,7 @@ from .fronts import (
     nearest_to,
     within_budget,
 )
+from .schema import check_fair_data
 from .space import CASES, PROPOSED, SPACES
 from .study import FairSettings, run_study
 
@@ -301,30 +302,43 @@ def load_fair(case: int, path: str | Path | None = None) -> dict:
         The paper's case.
     path : path, optional
         A ``fair_case<k>.json`` written by :func:`tune_fair`; default the one
-        shipped in ``fosmc/experiments/data``.
+        shipped in ``fosmc/experiments/paper/fair/data``.
 
     Returns
     -------
     dict
-        The study's data: ``case``, ``fronts``, ``chosen``, ``budget`` and ``provenance``
-        (checked to be there).
+        The study's data, checked against the schema of
+        :mod:`fosmc.experiments.paper.fair.schema`.
+
+    Raises
+    ------
+    ValueError
+        If the file cannot be read, is not UTF-8 JSON, or breaks the schema; the
+        message names the file and the key path.
     """
     if case not in CASES:
         raise ValueError(f"case must be 1 or 2, got {case!r}")
     if path is None:
-        text = resources.files("fosmc.experiments.paper.fair").joinpath(
+        source = f"fosmc/experiments/paper/fair/data/fair_case{case}.json"
+        file = resources.files("fosmc.experiments.paper.fair").joinpath(
             f"data/fair_case{case}.json"
         )
-        data = json.loads(text.read_text(encoding="utf-8"))
     else:
-        p = Path(path)
-        try:
-            data = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
-            raise ValueError(f"{p}: cannot read fair-search data ({exc})") from None
-    for key in ("case", "fronts", "chosen", "budget", "provenance"):
-        if key not in data:
-            raise ValueError(f"fair-search data of case {case} lacks {key!r}")
-    if data["case"] != case:
-        raise ValueError(f"fair-search data is for case {data['case']}, not {case}")
-    return data
+        source = str(path)
+        file = Path(path)
+    try:
+        raw = file.read_bytes()
+    except OSError as exc:
+        raise ValueError(f"{source}: cannot read fair-search data ({exc})") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{source}: cannot read fair-search data: not UTF-8 text (byte "
+                         f"0x{raw[exc.start]:02x} at offset {exc.start})") from None  # fmt: skip
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ValueError(f"{source}: cannot read fair-search data: not JSON ({exc})") from None
+    except RecursionError:
+        raise ValueError(f"{source}: cannot read fair-search data: nested too deep") from None
+    return check_fair_data(data, case, source)
