@@ -1,0 +1,310 @@
+"""The batch engine: B closed loops of one robot model and one law in one compiled call.
+
+:func:`simulate_batch` takes one robot model and, per run, a controller (one
+class, any gains), a scenario (one reference and disturbance function, any
+parameters and initial state), a true plant (the model's class with any
+parameter vector: the plant's perturbation), a :class:`~fosmc.sim.Drive` and
+:class:`~fosmc.sim.Bounds`. Every run is checked as :func:`fosmc.simulate`
+checks it (:func:`~fosmc.sim.closed_loop.closed_loop`), then the batch is
+packed run-first into arrays and run by one compiled call
+(:func:`fosmc.sim._batch_bind.batch_loop_for`), whose runs are spread over
+numba's threads. Each run accumulates the metrics of :mod:`fosmc.metrics` as
+it goes, and stops on its own when it diverges; only the runs listed in
+``trace`` keep their full time series.
+
+Agreement with :func:`fosmc.simulate`: a run of a batch executes the same
+source (:mod:`fosmc.sim._batch_template`) with the same inlined kernels and
+fast-math flags (:data:`fosmc.fractional.compiled.FASTMATH`), but compiled
+apart, in another function; LLVM may then contract or reassociate a sum
+differently, so the two agree to rounding, not by construction to the bit.
+The metrics are accumulated in time order, where NumPy's trapezoid sums
+pairwise: the effort agrees to about 1e-15 relative.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from .._validation import check_finite_scalar, check_type
+from ..law import lowered
+from ..robots.base import Manipulator
+from ..scenarios import Scenario
+from . import _batch_template as btpl
+from . import _template as tpl
+from ._batch_bind import BatchLayout, batch_loop_for
+from .batch_result import BatchResult, finish
+from .closed_loop import Bounds, ClosedLoop, Drive, check_periods, closed_loop
+from .engine import _check_params
+from .result import SimulationResult
+
+__all__ = ["simulate_batch"]
+
+
+def _per_run(name: str, value: Any, cls: type | tuple, sizes: dict) -> Any:
+    """``value`` as given if a single ``cls``; else a sequence, whose length is recorded."""
+    if value is None or isinstance(value, cls):
+        return value
+    if isinstance(value, (str, bytes)) or not isinstance(value, Sequence | np.ndarray):
+        raise TypeError(f"{name} must be one {_names(cls)} or a sequence of them, got "
+                        f"{type(value).__name__}")  # fmt: skip
+    sizes[name] = len(value)
+    return list(value)
+
+
+def _names(cls: type | tuple) -> str:
+    classes = cls if isinstance(cls, tuple) else (cls,)
+    return " or ".join(c.__name__ for c in classes)
+
+
+def _pick(value: Any, b: int) -> Any:
+    return value[b] if isinstance(value, list) else value
+
+
+def _same(name: str, values: list, what: str) -> None:
+    for b, v in enumerate(values):
+        if v is not values[0] and v != values[0]:
+            raise ValueError(f"every run of a batch needs the same {what}; run {b} has "
+                             f"{name} = {v!r}, run 0 {values[0]!r}")  # fmt: skip
+
+
+def _stack(name: str, arrays: list[np.ndarray]) -> np.ndarray:
+    shapes = {a.shape for a in arrays}
+    if len(shapes) > 1:
+        raise ValueError(f"{name} must have one shape in every run of a batch, got "
+                         f"{sorted(shapes)}")  # fmt: skip
+    return np.ascontiguousarray(np.stack(arrays))
+
+
+def _padded(arrays: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """1-D arrays of any lengths as (B, longest), zero-padded, and their lengths."""
+    lens = np.array([a.shape[0] for a in arrays], dtype=np.int64)
+    out = np.zeros((len(arrays), max(1, int(lens.max()))))
+    for b, a in enumerate(arrays):
+        out[b, : a.shape[0]] = a
+    return out, lens
+
+
+def _law_arrays(label: str, per_run: list[tuple]) -> tuple[tuple, np.ndarray, tuple]:
+    """One of ``LawOps.const``/``state`` of every run: stacked arrays, 1-D lengths, ndims."""
+    count = {len(p) for p in per_run}
+    if len(count) > 1:
+        raise ValueError(f"the controllers' {label} hold {sorted(count)} arrays: one law needs "
+                         "one layout")  # fmt: skip
+    packed, lens, ndims = [], [], []
+    for j in range(len(per_run[0])):
+        arrays = [np.ascontiguousarray(p[j], dtype=float) for p in per_run]
+        nd = {a.ndim for a in arrays}
+        if len(nd) > 1:
+            raise ValueError(f"{label}[{j}] has {sorted(nd)} dimensions across the runs")
+        if arrays[0].ndim == 1:
+            a, n = _padded(arrays)
+        else:
+            a, n = _stack(f"{label}[{j}]", arrays), np.zeros(len(arrays), dtype=np.int64)
+        packed.append(a)
+        lens.append(n)
+        ndims.append(arrays[0].ndim)
+    width = max(1, len(lens))
+    L = np.zeros((len(per_run), width), dtype=np.int64)
+    for j, n in enumerate(lens):
+        L[:, j] = n
+    return tuple(packed), L, tuple(ndims)
+
+
+def _runs(robot, controllers, scenarios, plants, nominal, drives, bounds, dt, control_dt):
+    """Every run checked by :func:`closed_loop`, and B."""
+    check_type("robot", robot, Manipulator, "a fosmc.robots.Manipulator")
+    sizes: dict[str, int] = {}
+    if isinstance(controllers, (list, tuple)):
+        controllers = list(controllers)
+        sizes["controllers"] = len(controllers)
+    scenarios = _per_run("scenarios", scenarios, Scenario, sizes)
+    plants = _per_run("plants", plants, Manipulator, sizes)
+    nominal = _per_run("nominal", nominal, Manipulator, sizes)
+    drives = _per_run("drives", drives, Drive, sizes)
+    bounds = _per_run("bounds", bounds, Bounds, sizes)
+    if len(set(sizes.values())) > 1:
+        raise ValueError("the per-run sequences must have one length B, got "
+                         + ", ".join(f"{k}: {v}" for k, v in sizes.items()))  # fmt: skip
+    B = next(iter(sizes.values())) if sizes else 1
+    if B < 1:
+        raise ValueError("a batch needs at least one run (the sequences are empty)")
+    dt, control_dt, _ = check_periods(dt, control_dt)
+    loops = []
+    for b in range(B):
+        plant = _pick(plants, b) or robot
+        nom = _pick(nominal, b) or robot
+        try:
+            loops.append(closed_loop(plant, plant.n_dof, _pick(controllers, b),
+                                     _pick(scenarios, b), nom, dt=dt, control_dt=control_dt,
+                                     drive=_pick(drives, b), bounds=_pick(bounds, b)))  # fmt: skip
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"run {b}: {exc}") from None
+    return loops
+
+
+def _check_window(t_w: float, settle: float, loop: ClosedLoop) -> tuple[float, float]:
+    t_w = check_finite_scalar("t_w", t_w)
+    settle = check_finite_scalar("settle", settle)
+    T, dt = loop.n_steps * loop.dt, loop.dt
+    startup = sum(1 for k in range(min(loop.n_steps + 1, int(t_w / dt) + 3)) if k * dt < t_w)
+    steady = loop.n_steps + 1 - startup  # the start-up is a prefix of the samples
+    if not (0.0 < t_w < T) or startup < 2 or steady < 2:
+        raise ValueError(f"t_w must leave at least 2 samples in [0, t_w) and in [t_w, T] of "
+                         f"the horizon T = {T:g} s at dt = {dt:g}, got {t_w!r}")  # fmt: skip
+    if not settle > 0:
+        raise ValueError(f"settle must be a band > 0 (rad), got {settle!r}")
+    return t_w, settle
+
+
+def simulate_batch(
+    robot: Manipulator,
+    controllers: Any,
+    scenarios: Scenario | Sequence[Scenario],
+    *,
+    dt: float = 1e-4,
+    control_dt: float = 1e-3,
+    plants: Manipulator | Sequence[Manipulator] | None = None,
+    nominal: Manipulator | Sequence[Manipulator] | None = None,
+    drives: Drive | Sequence[Drive] | None = None,
+    bounds: Bounds | Sequence[Bounds] | None = None,
+    trace: Sequence[int] = (),
+    t_w: float = 1.0,
+    settle: float = 1e-2,
+) -> BatchResult:
+    """Simulate B closed loops (eq. 5) of one robot model and one law in one compiled call.
+
+    Each argument that varies per run is a sequence of B items (all of one
+    length); one item is shared by every run. Run b equals
+    ``fosmc.simulate(plants[b], controllers[b], scenarios[b], dt=dt,
+    control_dt=control_dt, nominal=nominal[b], drive=drives[b],
+    bounds=bounds[b])`` to rounding (see the module docstring).
+
+    Parameters
+    ----------
+    robot : Manipulator
+        The robot model: the plant and the controller's model of every run
+        unless ``plants`` or ``nominal`` say otherwise.
+    controllers : Controller or sequence of Controller
+        One class (one compiled law), gains free per run.
+    scenarios : Scenario or sequence of Scenario
+        One reference and one disturbance function and one horizon; their
+        parameters and the initial state free per run.
+    dt, control_dt : float
+        Plant step and control period, s, as for :func:`fosmc.simulate`.
+    plants : Manipulator or sequence, optional
+        The true plant of each run (the class of ``robot``, its parameters
+        perturbed, e.g. ``robot.perturbed(rng, 0.1)``); default ``robot``.
+    nominal : Manipulator or sequence, optional
+        The controller's model; default ``robot`` (the unperturbed model).
+    drives : Drive or sequence of Drive, optional
+        Saturation, sensor, noise and seed, delay; default an ideal drive.
+    bounds : Bounds or sequence of Bounds, optional
+        Divergence thresholds; default ``Bounds()``.
+    trace : sequence of int, default ()
+        The runs whose full :class:`~fosmc.sim.SimulationResult` is kept.
+    t_w : float, default 1
+        End of the start-up window of the metrics, s (:data:`fosmc.metrics.T_W`).
+    settle : float, default 1e-2
+        Settling band of the error, rad (as :func:`fosmc.metrics.summary`).
+
+    Returns
+    -------
+    BatchResult
+        Per run: status, divergence time and state, metrics, saturation, traces.
+
+    Raises
+    ------
+    TypeError
+        If an argument has the wrong type (the run is named).
+    ValueError
+        If a run's settings are invalid (as for :func:`fosmc.simulate`), the
+        sequences differ in length, or the runs differ in what one compiled
+        loop must share (law, model and scenario functions, steps, horizon,
+        parameter lengths).
+    """
+    loops = _runs(robot, controllers, scenarios, plants, nominal, drives, bounds, dt, control_dt)
+    B, first = len(loops), loops[0]
+    n, n_steps = first.n_dof, first.n_steps
+    _same("n_steps", [lp.n_steps for lp in loops], "horizon and steps")
+    _same("ratio", [lp.ratio for lp in loops], "control period")
+    _same("class", [type(lp.controller) for lp in loops], "controller class")
+    for role in ("reference", "external"):
+        _same(role, [getattr(lp.scenario, role) for lp in loops], f"scenario {role} function")
+    t_w, settle = _check_window(t_w, settle, first)
+    slots = np.full(B, -1, dtype=np.int64)
+    for j, b in enumerate(trace):
+        if isinstance(b, (bool, np.bool_)) or not isinstance(b, (int, np.integer)) or not (
+                0 <= b < B):  # fmt: skip
+            raise ValueError(f"trace must list run indices in [0, {B}), got {b!r}")
+        slots[b] = j
+    kernels, plant_p, nom_p = [], [], []
+    for b, lp in enumerate(loops):
+        pk, nk = lp.plant.kernel(), lp.nominal.kernel()
+        plant_p.append(_check_params(f"run {b}: plant", pk, n))
+        nom_p.append(_check_params(f"run {b}: nominal", nk, n))
+        kernels.append((pk.forward_dynamics(), pk.mass_bias, nk.mass_bias))
+    _same("kernels", kernels, "robot model (compiled kernels)")
+    lows: dict = {}
+    cks = []
+    for lp in loops:
+        c = lp.controller
+        try:
+            hash(c)
+            key = c
+        except TypeError:  # a controller of a user's that is not hashable
+            key = id(c)
+        if key not in lows:
+            lows[key] = lowered(c, n, first.control_dt, first.horizon)
+        ck = lows[key]
+        cks.append(ck)
+    _same("law", [ck.law for ck in cks], "compiled law")
+    _same("gains type", [type(ck.gains) for ck in cks], "gains type")
+    named = isinstance(cks[0].gains, tuple)
+    G = _stack("gains", [np.asarray(ck.gains, dtype=float) for ck in cks])
+    C, LC, cnd = _law_arrays("ops.const", [ck.ops.const for ck in cks])
+    S, LS, snd = _law_arrays("ops.state", [tuple(a.copy() for a in ck.ops.state) for ck in cks])
+    AD = _stack("adapt", [ck.adapt.copy() for ck in cks])
+    layout = BatchLayout(type(cks[0].gains) if named else None, cnd, snd)
+    sc = [lp.scenario for lp in loops]
+    bm = (_stack("plant parameters", plant_p), _stack("nominal parameters", nom_p),
+          _stack("reference_params", [s.reference_params for s in sc]),
+          _stack("external_params", [s.external_params for s in sc]),
+          _stack("q0", [s.q0 for s in sc]), _stack("qd0", [s.qd0 for s in sc]))  # fmt: skip
+    ctl = first.control_dt
+    sensors = [lp.drive.measured for lp in loops]
+    bd = (np.stack([lp.tau_max for lp in loops]),
+          np.array([lp.drive.delay for lp in loops], dtype=np.int64),
+          np.array([lp.bounds.q for lp in loops]), np.array([lp.bounds.tau for lp in loops]),
+          np.stack([lp.noise for lp in loops]),
+          np.array([lp.drive.seed for lp in loops], dtype=np.int64),
+          np.stack([s.resolutions(n) for s in sensors]),
+          np.array([int(s.velocity == "difference") for s in sensors], dtype=np.int64),
+          np.array([s.filter_coefficient(ctl) for s in sensors]))  # fmt: skip
+    acc = (np.zeros((B, 3, n)), np.zeros((B, 3)), np.zeros((B, 3, n)), np.zeros((B, 3, n)),
+           np.zeros((B, 3)), np.zeros((B, 3)), np.full((B, n), -1, dtype=np.int64),
+           np.zeros((B, n + 1)), np.zeros((B, n + 1)), np.full((B, 3), -1.0))  # fmt: skip
+    n_tr, N = max(1, len(trace)), (n_steps + 1 if len(trace) else 1)
+    k = AD.shape[1]
+    tr = (np.zeros((n_tr, N)), *(np.zeros((n_tr, N, n)) for _ in range(5)),
+          np.zeros((n_tr, N, k)))  # fmt: skip
+    ws = tuple(np.zeros((B, *a.shape), dtype=a.dtype) for a in tpl.workspace(n))
+    status, kdiv = np.zeros(B, dtype=np.int64), np.zeros(B, dtype=np.int64)
+    pk = loops[0].plant.kernel()
+    run = batch_loop_for(pk.forward_dynamics(), cks[0].law, kernels[0][2], pk.mass_bias,
+                         first.scenario.reference, first.scenario.external, layout)  # fmt: skip
+    run(bm, tpl.Timing(first.dt, first.ratio, n_steps), btpl.Windows(t_w, settle), bd, G, C, LC,
+        S, LS, AD, acc, tr, slots, ws, status, kdiv)  # fmt: skip
+    traces = {}
+    for j, b in enumerate(trace):
+        if status[b] == tpl.OK:
+            settings = loops[b].settings(type(loops[b].plant).__name__)
+            traces[int(b)] = SimulationResult(tr[0][j], tr[1][j], tr[2][j], tr[3][j], tr[4][j],
+                                              tr[5][j], tr[6][j], settings)  # fmt: skip
+    m = finish(acc, status, n_steps, first.dt)
+    return BatchResult(status, kdiv, ws[0], ws[1], ws[2], first.dt, n_steps * first.dt, t_w,
+                       settle, m["rms"], m["peak_tau"], m["chattering"], m["effort"],
+                       m["settling"], m["saturated"], traces,
+                       [lp.settings(type(lp.plant).__name__) for lp in loops])  # fmt: skip

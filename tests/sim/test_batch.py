@@ -1,0 +1,114 @@
+"""simulate_batch: every run equals fosmc.simulate of its settings, metrics equal fosmc.metrics.
+
+One controller class (AFoFxNTSM, the paper's) and one scenario function, so that
+the whole module compiles one batch loop; every controller is in
+test_batch_controllers.py (slow), the refused inputs in test_batch_inputs.py.
+"""
+
+import numpy as np
+import pytest
+
+from fosmc import Bounds, Drive, control, robots, scenarios
+from fosmc.experiments.realism.runner import saturation
+from fosmc.sim import Sensor
+from fosmc.sim.batch import simulate_batch
+
+from ._batch_helpers import assert_same_run, single
+
+ROBOT = robots.Puma560()
+CTRL = control.AFoFxNTSM.paper()
+H, T_W = 0.2, 0.1
+SC = scenarios.paper_case(2, H)
+RNG = np.random.default_rng(7)
+PERTURBED = ROBOT.perturbed(RNG, 0.1)
+
+DRIVES = {
+    "ideal": Drive(),
+    "encoder": Drive(sensor=Sensor(resolution=2 * np.pi / 250_400)),
+    "difference": Drive(sensor=Sensor(resolution=1e-5, velocity="difference", cutoff=200.0)),
+    "noise seed 1": Drive(noise=(1e-4, 1e-3), seed=1),
+    "noise seed 2": Drive(noise=(1e-4, 1e-3), seed=2),
+    "delay": Drive(delay=1),
+    "tau_max": Drive(tau_max=(40.0, 60.0, 30.0)),
+    "all": Drive(50.0, Sensor(1e-5, "difference", 300.0), (1e-5, 0), seed=9, delay=1),
+}
+
+
+def test_every_drive_option_equals_simulate():
+    drives = list(DRIVES.values())
+    batch = simulate_batch(ROBOT, CTRL, SC, drives=drives, trace=[1, 5, 7], t_w=T_W)
+    assert len(batch) == len(drives)
+    for b, d in enumerate(drives):
+        res = single(ROBOT, CTRL, SC, drive=d)
+        assert_same_run(batch, b, res, T_W, trace=b in (1, 5, 7))
+    # the two seeds draw different noise, so the runs differ
+    assert batch.summary(3)["rms_whole"] != batch.summary(4)["rms_whole"]
+
+
+def test_time_in_saturation_equals_the_realism_rule():
+    drive = DRIVES["tau_max"]
+    batch = simulate_batch(ROBOT, CTRL, SC, drives=[drive, Drive()], t_w=T_W)
+    res = single(ROBOT, CTRL, SC, drive=drive)
+    want = saturation(res.tau, np.asarray(drive.tau_max))
+    assert want[-1] > 0  # it does saturate
+    np.testing.assert_array_equal(batch.saturated[0], want)
+    assert batch.saturation(0)["saturated_seconds"] == want[-1] * res.time[-1]
+    np.testing.assert_array_equal(batch.saturated[1], np.zeros(4))
+
+
+def test_gains_plants_scenarios_and_nominal_models_vary_per_run():
+    ctrls = [CTRL, CTRL.replace(alpha=0.7, delta4=80.0), CTRL.replace(l_hat0=(0.1, 0.0, 0.2)),
+             CTRL.replace(tol=1e-6)]  # fmt: skip
+    scs = [SC, SC.replace(q0=np.array([0.1, -0.3, 0.0])),
+           SC.replace(external_params=np.array([0.5, 2.0])), SC]  # fmt: skip
+    plants = [ROBOT, PERTURBED, ROBOT, PERTURBED]
+    noms = [ROBOT, ROBOT, PERTURBED, PERTURBED]
+    batch = simulate_batch(ROBOT, ctrls, scs, plants=plants, nominal=noms, trace=[1, 3],
+                           t_w=T_W)  # fmt: skip
+    for b in range(4):
+        res = single(plants[b], ctrls[b], scs[b], nominal=noms[b])
+        assert_same_run(batch, b, res, T_W, trace=b in (1, 3))
+
+
+def test_a_diverging_member_stops_with_its_state_and_the_rest_go_on():
+    bounds = [Bounds(), Bounds(q=0.15), Bounds(tau=50.0), Bounds()]
+    ctrls = [CTRL, CTRL, CTRL, CTRL.replace(delta5=60.0)]
+    batch = simulate_batch(ROBOT, ctrls, SC, bounds=bounds, trace=[1, 3], t_w=T_W)
+    assert list(batch.diverged) == [False, True, True, False]
+    assert batch.reason(1) == "tracking error beyond q_bound"
+    assert batch.reason(2) == "torque beyond tau_bound"
+    assert 1 not in batch.traces and 3 in batch.traces
+    assert batch.time[1] < H and batch.time[2] < H and batch.time[0] == pytest.approx(H)
+    for b in range(4):
+        assert_same_run(batch, b, single(ROBOT, ctrls[b], SC, bounds=bounds[b]), T_W,
+                        trace=b == 3)  # fmt: skip
+
+
+@pytest.mark.parametrize("B", [1, 5, 7])
+def test_batch_sizes_one_and_not_a_multiple_of_the_vector_width(B):
+    ctrls = [CTRL.replace(delta4=40.0 + 5 * b) for b in range(B)]
+    batch = simulate_batch(ROBOT, ctrls, SC, t_w=T_W, trace=[B - 1])
+    for b in range(B):
+        assert_same_run(batch, b, single(ROBOT, ctrls[b], SC), T_W, trace=b == B - 1)
+
+
+def test_a_run_is_the_same_whatever_the_batch_around_it():
+    ctrls = [CTRL.replace(alpha=0.6 + 0.05 * b) for b in range(6)]
+    drives = [Drive(noise=(1e-4, 1e-3), seed=b) for b in range(6)]
+    whole = simulate_batch(ROBOT, ctrls, SC, drives=drives, t_w=T_W)
+    for b in (0, 3, 5):
+        alone = simulate_batch(ROBOT, ctrls[b], SC, drives=drives[b], t_w=T_W)
+        assert alone.summary(0) == whole.summary(b)
+        np.testing.assert_array_equal(alone.q[0], whole.q[b])
+
+
+def test_a_large_batch():
+    B, sc = 256, scenarios.paper_case(2, 0.03)
+    rng = np.random.default_rng(3)
+    alphas, d4 = rng.uniform(0.5, 0.95, B), rng.uniform(20, 80, B)
+    ctrls = [CTRL.replace(alpha=float(a), delta4=float(d)) for a, d in zip(alphas, d4)]
+    drives = [Drive(noise=(1e-5, 1e-4), seed=b) for b in range(B)]
+    batch = simulate_batch(ROBOT, ctrls, sc, drives=drives, t_w=0.01)
+    assert not batch.diverged.any()
+    for b in (0, 1, 100, 254, 255):
+        assert_same_run(batch, b, single(ROBOT, ctrls[b], sc, drive=drives[b]), 0.01)
