@@ -1,7 +1,8 @@
 """fosmc: fractional-order, fixed-time, adaptive sliding-mode control of robot manipulators.
 
 Public surface: :func:`simulate` with its settings (:class:`Drive`, :class:`Bounds`,
-:class:`Sensor`), :class:`SimulationResult`, and the subpackages
+:class:`Sensor`), :class:`SimulationResult`, :func:`simulate_batch` (many runs in
+one compiled call), and the subpackages
 ``fractional``, ``robots``, ``control``, ``scenarios``, ``metrics`` and ``theory``.
 """
 
@@ -10,7 +11,7 @@ from . import _numba_env  # noqa: F401, I001
 from . import control, fractional, metrics, robots, scenarios, theory
 from ._extras import MissingExtraError
 from .sim import Bounds, Drive, Sensor, SimulationDiverged, SimulationResult, load
-from .simulation import simulate
+from .simulation import simulate, simulate_batch
 
 __version__ = "0.1.0"
 
@@ -29,5 +30,6 @@ __all__ = [
     "robots",
     "scenarios",
     "simulate",
+    "simulate_batch",
     "theory",
 ]

@@ -6,6 +6,8 @@ and the engine only loads its plant and integrates. An engine is a module with
 two functions, ``plant(robot, dt) -> (plant, n_dof, nominal)`` and
 ``run(loop) -> SimulationResult``, registered in :data:`ENGINES` by its import
 path (MuJoCo's is imported only when it is asked for: it is an extra).
+:func:`simulate_batch` (:mod:`fosmc.sim.batch`) runs B loops of one model and
+one law in one compiled call, on the default engine.
 """
 
 from __future__ import annotations
@@ -17,10 +19,11 @@ from typing import Any
 from ._validation import check_choice
 from .robots.base import Manipulator
 from .scenarios import Scenario
+from .sim.batch import simulate_batch
 from .sim.closed_loop import Bounds, Drive, check_periods, closed_loop
 from .sim.result import SimulationResult
 
-__all__ = ["ENGINES", "engine_module", "simulate"]
+__all__ = ["ENGINES", "engine_module", "simulate", "simulate_batch"]
 
 #: engine name -> its module (an engine of an extra says which to install when it is missing)
 ENGINES: dict[str, str] = {"fosmc": "fosmc.sim.engine", "mujoco": "fosmc.mujoco.engine"}
