@@ -11,29 +11,110 @@ cells (claim x condition x gain set) that differ, the cells whose divergence
 count differs, and, per metric, the largest relative change of a cell's median
 with the cell where it happens. It exits with 1 if a verdict or a divergence
 count differs.
+
+It compares two runs of the same study only. Two studies with other settings
+(seeds, horizon, step, fair data), or whose conditions, controllers, claims or
+metrics are not the same on both sides, are refused, with what is on one side
+only or what differs (a condition present in one study alone is not compared
+with nothing, nor skipped without a word: a difference of what was run is no
+rounding difference). A folder that is missing, empty, or not a finished full
+``fosmc realism`` (no readable ``realism.json`` and ``MANIFEST.json``, JSON of
+another shape, the folder of another command, a ``--quick`` study) is refused
+too. Each refusal is one line on stderr and exit status 2.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
+from typing import NoReturn
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import study_folder as sf
+
+TOOL = "compare_realism"
+
+
+def refuse(message: str) -> NoReturn:
+    """One line on stderr and exit status 2 (:class:`study_folder.Refused`)."""
+    raise sf.Refused(TOOL, message)
+
+
+def _shape(data: dict, path: Path) -> None:
+    """The parts of ``realism.json`` this tool reads, with their types."""
+
+    def need(ok: bool, where: str, what: str) -> None:
+        if not ok:
+            refuse(f"{path} is not the report of a fosmc realism: {where} {what}")
+
+    for k, kind, name in (("settings", dict, "object"), ("cells", dict, "object"),
+                          ("verdicts", list, "array")):  # fmt: skip
+        need(isinstance(data.get(k), kind), k, f"must be a JSON {name}")
+    for i, v in enumerate(data["verdicts"]):
+        need(isinstance(v, dict) and isinstance(v.get("key"), str)
+             and isinstance(v.get("per_condition"), dict), f"verdicts[{i}]",
+             "must hold a key and per_condition")  # fmt: skip
+        for cond, c in v["per_condition"].items():
+            fields = ("verdict", "paper_verdict")
+            need(
+                isinstance(c, dict) and all(isinstance(c.get(f), str) for f in fields),
+                f"verdicts[{i}].per_condition.{cond}",
+                "must hold verdict and paper_verdict",
+            )
+    for cond, ents in data["cells"].items():
+        need(isinstance(ents, dict), f"cells.{cond}", "must be a JSON object")
+        for ent, cell in ents.items():
+            where = f"cells.{cond}.{ent}"
+            need(isinstance(cell, dict) and isinstance(cell.get("n_diverged"), int)
+                 and isinstance(cell.get("metrics"), dict), where,
+                 "must hold n_diverged and metrics")  # fmt: skip
+            for m, sx in cell["metrics"].items():
+                med = sx.get("median", "?") if isinstance(sx, dict) else "?"
+                need(med is None or (isinstance(med, int | float) and not isinstance(med, bool)),
+                     f"{where}.metrics.{m}.median", "must be a number or null")  # fmt: skip
 
 
 def load(folder: Path) -> tuple[dict, dict]:
-    """The study's ``realism.json`` and ``MANIFEST.json``; one line and exit 2 if unreadable."""
-    try:
-        data = json.loads((folder / "realism.json").read_text(encoding="utf-8"))
-        manifest = json.loads((folder / "MANIFEST.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
-        print(f"compare_realism: {folder} is not the folder of a finished fosmc realism: {exc}",
-              file=sys.stderr)  # fmt: skip
-        raise SystemExit(2) from None
-    if data.get("quick"):
-        print(f"compare_realism: {folder} is a --quick study; compare full ones", file=sys.stderr)
-        raise SystemExit(2)
+    """The study's ``realism.json`` and ``MANIFEST.json``; one line and exit 2 if not usable."""
+    files = sf.check_folder(folder, "realism", {"realism.json": (), "MANIFEST.json": ()}, TOOL)
+    data, manifest = files["realism.json"], files["MANIFEST.json"]
+    _shape(data, folder / "realism.json")
     return data, manifest
+
+
+def _only(what: str, a: set, b: set) -> list[str]:
+    out = []
+    for side, keys in (("A", sorted(a - b)), ("B", sorted(b - a))):
+        if keys:
+            out.append(f"{what} only in {side}: {', '.join(map(str, keys))}")
+    return out
+
+
+def same_study(a: dict, b: dict) -> list[str]:
+    """What differs between two studies other than rounding (empty if they are the same study).
+
+    The settings, and on either side only: a condition, a controller of a
+    condition, a claim, a claim's condition, a metric of a cell.
+    """
+    diff = [f"settings.{k}: {a['settings'].get(k)!r} against {b['settings'].get(k)!r}"
+            for k in sorted(set(a["settings"]) | set(b["settings"]))
+            if a["settings"].get(k) != b["settings"].get(k)]  # fmt: skip
+    diff += _only("conditions", set(a["cells"]), set(b["cells"]))
+    for cond in sorted(set(a["cells"]) & set(b["cells"])):
+        x, y = a["cells"][cond], b["cells"][cond]
+        diff += _only(f"controllers of {cond}", set(x), set(y))
+        for ent in sorted(set(x) & set(y)):
+            diff += _only(f"metrics of {ent} under {cond}", set(x[ent]["metrics"]),
+                          set(y[ent]["metrics"]))  # fmt: skip
+    va, vb = ({v["key"]: v for v in s["verdicts"]} for s in (a, b))
+    diff += _only("claims", set(va), set(vb))
+    told = set(a["cells"]) ^ set(b["cells"])  # a condition on one side only is said once
+    for key in sorted(set(va) & set(vb)):
+        diff += _only(f"conditions of the claim {key}", set(va[key]["per_condition"]) - told,
+                      set(vb[key]["per_condition"]) - told)  # fmt: skip
+    return diff
 
 
 def verdict_flips(a: dict, b: dict) -> tuple[list[tuple[str, str, str, str, str]], int]:
@@ -78,6 +159,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("b", type=Path, help="another one")
     args = ap.parse_args(argv)
     (a, ma), (b, mb) = load(args.a), load(args.b)
+    diff = same_study(a, b)
+    if diff:
+        refuse(f"{args.a} (A) and {args.b} (B) are not runs of the same study, so their "
+                      f"differences are not rounding: {'; '.join(diff)}")  # fmt: skip
     for name, m in (("a", ma), ("b", mb)):
         p = m.get("platform", {})
         print(f"{name}: platform {p.get('fingerprint', 'unknown')} (cpu {p.get('cpu', '?')}, "
