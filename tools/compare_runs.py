@@ -45,18 +45,36 @@ def _runs(src: str, cache: str, horizon: float) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def main() -> int:
+def _failed(what: str, exc: subprocess.CalledProcessError) -> SystemExit:
+    """One line on stderr (the failed command's last line of stderr), and exit status 2."""
+    err = exc.stderr.decode(errors="replace") if isinstance(exc.stderr, bytes) else exc.stderr
+    last = (err or "").strip().splitlines()[-1:] or [f"exit status {exc.returncode}"]
+    print(f"compare_runs: {what}: {last[0]}", file=sys.stderr)
+    return SystemExit(2)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the comparison; return 1 if a run differs (exit 2 if a revision cannot run)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("rev", help="the git revision to compare with")
     ap.add_argument("--horizon", type=float, default=20.0, help="s (default 20)")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     with tempfile.TemporaryDirectory() as tmp:
-        archive = subprocess.run(["git", "-C", here, "archive", args.rev], capture_output=True,
-                                 check=True).stdout  # fmt: skip
+        try:
+            archive = subprocess.run(["git", "-C", here, "archive", args.rev],
+                                     capture_output=True, check=True).stdout  # fmt: skip
+        except subprocess.CalledProcessError as exc:
+            raise _failed(f"no git revision {args.rev!r} to compare with", exc) from None
         subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
-        new = _runs(os.path.join(here, "src"), os.path.join(tmp, "cache-new"), args.horizon)
-        old = _runs(os.path.join(tmp, "src"), os.path.join(tmp, "cache-old"), args.horizon)
+        runs = {}
+        for side, src in (("this checkout", os.path.join(here, "src")),
+                          (args.rev, os.path.join(tmp, "src"))):  # fmt: skip
+            try:
+                runs[side] = _runs(src, os.path.join(tmp, f"cache-{len(runs)}"), args.horizon)
+            except subprocess.CalledProcessError as exc:
+                raise _failed(f"the runs of {side} failed", exc) from None
+        new, old = runs["this checkout"], runs[args.rev]
     print(f"| run | this checkout | {args.rev} | steady RMS (rad) | same |")
     print("|---|---|---|---|---|")
     same = True

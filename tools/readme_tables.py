@@ -88,15 +88,24 @@ def readings_table(report: dict, per_controller: int = 4) -> str:
                      "RMS q1", "RMS q2", "RMS q3", "max factor from the paper"], best)  # fmt: skip
 
 
-def main() -> None:
-    """Print the three tables of the reproduction folder given on the command line."""
+def main(argv: list[str] | None = None) -> None:
+    """Print the three tables of the reproduction folder given on the command line.
+
+    A folder that is not that of a finished full ``fosmc reproduce`` is refused
+    in one line, exit status 2 (``tools/study_folder.py``).
+    """
+    import study_folder as sf
+
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("out", type=Path, help="the output folder of fosmc reproduce")
-    out = ap.parse_args().out
-    data = load(out)
-    print(verdict_table(data))
-    print(convergence_table(data))
-    print(readings_table(load_report(out)))
+    out = ap.parse_args(argv).out
+    needs = {"verdicts.json": ("quick", "verdicts"), "report.json": ("quick", "blocks"),
+             "MANIFEST.json": ()}  # fmt: skip
+    sf.check_folder(out, "reproduce", needs, "readme_tables")
+    with sf.made_from(out, "reproduce", "readme_tables"):
+        tables = [verdict_table(load(out)), convergence_table(load(out)),
+                  readings_table(load_report(out))]  # fmt: skip
+    print("\n".join(tables))
 
 
 if __name__ == "__main__":

@@ -1,13 +1,15 @@
 """The tools on folders that are not what they read: one line, exit status 2, nothing written.
 
-``tools/make_findings.py`` and ``tools/compare_realism.py`` read the JSON of
-``fosmc reproduce`` and ``fosmc realism`` folders. A missing, empty or foreign
-folder, a truncated or non-UTF-8 file, the folder of the other command, JSON of
-another shape or without the realistic condition each end in one line on
-stderr and status 2, never a traceback; ``compare_realism`` refuses two
-studies that did not run the same conditions, controllers, claims or settings
-(it compared what both had and said nothing of the rest). The studies' JSON is
-made here by hand, in the shape the tools read, so that these tests are fast.
+``tools/make_findings.py``, ``tools/readme_tables.py`` and
+``tools/compare_realism.py`` read the JSON of ``fosmc reproduce`` and ``fosmc
+realism`` folders. A missing, empty or foreign folder, a truncated or
+non-UTF-8 file, the folder of the other command, JSON of another shape or
+without the realistic condition each end in one line on stderr and status 2,
+never a traceback; ``compare_realism`` refuses two studies that did not run the
+same conditions, controllers, claims or settings (it compared what both had
+and said nothing of the rest), and ``compare_runs`` an unknown revision. The
+studies' JSON is made here by hand, in the shape the tools read, so that these
+tests are fast.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ def _tool(name: str):
 
 
 MF, CR = _tool("make_findings"), _tool("compare_realism")
+RT, RUNS = _tool("readme_tables"), _tool("compare_runs")
 
 
 def _refused(main, argv: list[str], capsys) -> str:
@@ -215,3 +218,21 @@ def test_the_realism_page_needs_the_realistic_condition(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert info.value.code == 2 and "no 'realistic' condition" in err and str(rz) in err, err
     assert not (tmp_path / "docs" / "figures").exists()
+
+
+# --- readme_tables and compare_runs ----------------------------------------------------------
+
+
+@pytest.mark.parametrize("fault", ["a missing folder", "a folder of other files",
+                                   "a truncated verdicts.json",
+                                   "JSON without what the pages read"])  # fmt: skip
+def test_readme_tables_refuses_a_folder_in_one_line(fault, tmp_path, capsys):
+    make, _ = OUT_FAULTS[fault]
+    out = make(tmp_path / "out")
+    err = _refused(RT.main, [str(out)], capsys)
+    assert err.startswith("readme_tables: ") and str(out) in err, err
+
+
+def test_compare_runs_refuses_an_unknown_revision_in_one_line(capsys):
+    err = _refused(RUNS.main, ["no-such-revision-of-fosmc"], capsys)
+    assert err.startswith("compare_runs: no git revision 'no-such-revision-of-fosmc'"), err
