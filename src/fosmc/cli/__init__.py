@@ -14,7 +14,7 @@ Subcommands so far:
 ``fosmc compare [--scenario 1|2] [--out DIR] [--horizon T] [--dt DT] [--control-dt DT]``
     Run every registered controller on the same case; write and print the table.
 
-``fosmc reproduce [--out DIR] [--quick] [--quiet] [--format png|svg|pdf] [--fair-data DIR]``
+``fosmc reproduce [--out DIR] [--quick] [--quiet] [--format F] [--fair-data DIR] [--scheduler S]``
     Every figure and table of Sections 5-6 of the paper, with a report and a
     verdict on each claim at equal budgets, checked for robustness.
 

@@ -32,6 +32,9 @@ def _cmd_reproduce(args: argparse.Namespace) -> int:
     st = ReproduceSettings.quick(args.format) if args.quick else ReproduceSettings(fmt=args.format)
     if args.fair_data is not None:
         st = dataclasses.replace(st, fair_dir=args.fair_data)
+    if args.scheduler is not None:
+        st = dataclasses.replace(st, scheduler=args.scheduler)
+    st.executor()  # a bad scheduler, or Dask missing, stops here
     bar = None
     if not args.quiet:
         from tqdm import tqdm
@@ -159,6 +162,8 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--quick", action="store_true", help="short horizon, coarse step (for CI)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--format", choices=("png", "svg", "pdf"), default="png", help="figures")
+    r.add_argument("--scheduler", help="where the runs go: local (a Dask LocalCluster) or "
+                   "tcp://HOST:PORT (default a process pool of every core)")  # fmt: skip
     r.add_argument("--fair-data", metavar="DIR", help="fair_case1.json and fair_case2.json "
                    "from `fosmc tune --fair` (default: the shipped data)")  # fmt: skip
     r.set_defaults(func=_cmd_reproduce)

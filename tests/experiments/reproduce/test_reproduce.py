@@ -229,3 +229,51 @@ def test_ctrl_c_stops_within_two_seconds_and_leaves_the_folder(tmp_path):
         "interrupted; the output folder was left as it was (nothing half-written)"
     ]
     assert [p.name for p in tmp_path.iterdir()] == ["r"] and not any(out.iterdir())
+
+
+def test_the_tasks_go_to_one_executor_of_the_settings():
+    from fosmc.experiments.runs import Executor
+
+    assert ReproduceSettings(workers=0).executor() == Executor("serial", batch_size=1)
+    assert ReproduceSettings(workers=3).executor() == Executor(None, 4, batch_size=1)
+    assert ReproduceSettings(workers=1, scheduler="local").executor().scheduler == "local"
+    remote = ReproduceSettings(workers=1, scheduler="tcp://127.0.0.1:8786").executor()
+    assert remote.workers is None  # a remote cluster's workers are its own
+    with pytest.raises(TypeError, match="scheduler must be None or a string"):
+        ReproduceSettings(scheduler=3)
+
+
+TINY = ReproduceSettings(horizon=1.0, dt=5e-4, control_dt=1e-3, t_w=0.3,
+                         sweep_magnitudes=(1e-2, 1.0), sweep_horizon=0.2, sweep_dt=1e-4,
+                         is_quick=True, workers=0)  # fmt: skip
+
+
+def _numbers(runs) -> tuple:
+    """What a reproduction's report is made of (not the kept traces, checked apart)."""
+    return (runs.base_sums, runs.rerun, runs.sweeps, runs.rd, runs.ideal, runs.alias)
+
+
+@pytest.fixture(scope="module")
+def tiny_serial():
+    from fosmc.experiments.reproduce.runs import run_all
+
+    return run_all(TINY, lambda label: None)
+
+
+@pytest.mark.slow  # 20-40 s: a Dask LocalCluster starts; in .ci/run's slow step
+@pytest.mark.parametrize("scheduler, workers", [(None, 1), ("local", 1)])
+def test_the_numbers_do_not_depend_on_the_executor(tiny_serial, scheduler, workers):
+    """This process, a pool of two, a Dask LocalCluster of two: the same numbers, bit for bit."""
+    import dataclasses
+
+    pytest.importorskip("distributed") if scheduler == "local" else None
+    from fosmc.experiments.reproduce.runs import run_all
+
+    st = dataclasses.replace(TINY, workers=workers, scheduler=scheduler)
+    got = run_all(st, lambda label: None)
+    assert len(tiny_serial.rerun) > 3 and len(tiny_serial.sweeps) == 3
+    assert _numbers(got) == _numbers(tiny_serial)
+    assert sorted(got.kept) == sorted(tiny_serial.kept) and got.kept
+    for name, res in tiny_serial.kept.items():
+        np.testing.assert_array_equal(got.kept[name].q, res.q)
+        np.testing.assert_array_equal(got.kept[name].tau, res.tau)

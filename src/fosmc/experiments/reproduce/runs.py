@@ -2,16 +2,16 @@
 
 :func:`run_all` loads the fair-search data, runs the paper's gains and the
 gains chosen for each claim in the base setting (keeping the runs the figures
-show) and, in worker processes, under each toggle of
-:func:`fosmc.experiments.paper.robustness.toggles`; it runs the fixed-time check and
-its variants, the ideal sliding motion of eq. (12) and the readings of the
-unstated settings, and returns them all as :class:`Runs`.
+show) and under each toggle of :func:`fosmc.experiments.paper.robustness.toggles`;
+it runs the fixed-time check and its variants, the ideal sliding motion of eq. (12)
+and the readings of the unstated settings, each as a task of one executor
+(:class:`~fosmc.experiments.runs.Executor`: a process pool of ``workers``), and
+returns them all as :class:`Runs`.
 """
 
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import NamedTuple
@@ -23,7 +23,6 @@ from ...sim import Bounds, SimulationResult
 from ...simulation import simulate
 from ..paper import claims, fair, readings
 from ..paper.robustness import Setting, run_summaries, toggles
-from ..runs.executors import proc_start, worker_init
 from .settings import ReproduceSettings
 
 __all__ = ["Runs", "run_all"]
@@ -149,40 +148,42 @@ def _expand(sums: dict, alias: dict) -> dict:
     return {name: sums[u] for name, u in alias.items() if u in sums}
 
 
-def _toggle_job(job: tuple) -> dict:
-    unique, setting, dt, t_w = job
-    return run_summaries(unique, setting, dt=dt, t_w=t_w)[0]
+FIG_KEYS = ("case2/AFoFxNTSM", "alpha=0.1", "alpha=0.5", "case1/FoFxNTSM", "rms_case2/b",
+            "rms_case1/b")  # fmt: skip
 
 
-def _start_pool(workers: int, jobs: list[tuple]):
-    """Submit the toggle jobs to ``workers`` processes (None, [] if ``workers`` is 0)."""
-    if workers < 1 or not jobs:
-        return None, []
-    import multiprocessing as mp
-
-    ctx = mp.get_context("spawn")
-    pool = ctx.Pool(min(workers, len(jobs)), initializer=worker_init,
-                    initargs=(os.getpid(), proc_start(os.getpid())))  # fmt: skip
-    return pool, [pool.apply_async(_toggle_job, (j,)) for j in jobs]
+def _quiet(label: str) -> None:
+    """A worker's progress goes nowhere: the parent ticks as each task ends."""
 
 
-def _finish_pool(pool, pending: list, jobs: list[tuple], tick) -> list[tuple]:
-    """(setting, summaries) of every job: from the pool, or run here if there is none."""
-    if pool is None:
-        out = []
-        for unique, setting, dt, t_w in jobs:
-            out.append((setting, run_summaries(unique, setting, dt=dt, t_w=t_w, progress=tick)[0]))
-        return out
-    try:
-        res = []
-        for job, fut in zip(jobs, pending, strict=True):
-            res.append((job[1], fut.get()))
-            tick(f"robustness: {job[1].label}")
-        pool.close()
-        return res
-    finally:
-        pool.terminate()  # at once, also on Ctrl-C: the workers' jobs are not resumable
-        pool.join()
+def _task(kind: str, st: ReproduceSettings, unique: dict, alias: dict, arg: object) -> tuple:
+    """One task of a reproduction (in a worker): ``(kind, arg, result)``."""
+    if kind == "toggle":  # the runs under one toggle of the robustness check
+        return kind, arg, run_summaries(unique, arg, dt=st.dt, t_w=st.t_w)[0]
+    if kind == "base":  # the runs in the base setting, and those the figures show
+        keep = tuple(alias[k] for k in FIG_KEYS if k in alias)
+        return kind, arg, run_summaries(unique, st.base(), dt=st.dt, t_w=st.t_w, keep=keep)
+    if kind == "sweep":  # the fixed-time check, or one of its variants
+        first, step = arg
+        fofx = control.FoFxNTSM.paper().replace(first_sample=first)
+        return kind, arg, _sweep(st, _quiet, fofx, step)
+    if kind == "ideal":  # the ideal sliding motion of eq. (12)
+        return kind, arg, ideal_sliding.fixed_time_study(
+            st.sweep_magnitudes, horizon=max(10.0, st.sweep_horizon),
+            threshold=st.sweep_threshold / math.sqrt(3.0))  # fmt: skip
+    # the readings of the unstated settings
+    atd = (unique.get(alias.get("rms_case2/b", ""), (2, control.ATDENTSM.paper())))[1]
+    return (
+        kind,
+        arg,
+        readings.readings_table(
+            {"AFoFxNTSM": control.AFoFxNTSM.paper(), "ATDENTSM": atd},
+            dt=st.dt,
+            horizons=(st.horizon / 2, st.horizon) if st.is_quick else readings.HORIZONS,
+            control_dts=(st.control_dt,) if st.is_quick else readings.CONTROL_DTS,
+            t_w=st.t_w,
+        ),
+    )
 
 
 def run_all(st: ReproduceSettings, tick: Callable[[str], None]) -> Runs:
@@ -205,64 +206,28 @@ def run_all(st: ReproduceSettings, tick: Callable[[str], None]) -> Runs:
         c: fair.load_fair(c, None if fdir is None else fdir / f"fair_case{c}.json") for c in (1, 2)
     }
 
-    # 1. every run, in the base setting (kept for the figures) and under each toggle
+    # every run in the base setting (kept for the figures) and under each toggle, the
+    # fixed-time check and its variants, the ideal sliding motion and the readings: each a
+    # task of one executor (this process with workers = 0)
     runs, chosen, names = _run_set(data)
     unique, alias = _dedupe(runs)
-    base = st.base()
-    # the toggles run in worker processes while this one does the rest (see ``workers``)
-    jobs = [(unique, setting, st.dt, st.t_w) for setting in toggles(base)]
-    pool, pending = _start_pool(st.workers, jobs)
-    try:
-        fig_keys = [
-            "case2/AFoFxNTSM",
-            "alpha=0.1",
-            "alpha=0.5",
-            "case1/FoFxNTSM",
-            "rms_case2/b",
-            "rms_case1/b",
-        ]
-        base_u, kept = run_summaries(
-            unique,
-            base,
-            dt=st.dt,
-            t_w=st.t_w,
-            progress=tick,
-            keep=tuple(alias[k] for k in fig_keys if k in alias),
-        )
-        base_sums = _expand(base_u, alias)
+    fofx = control.FoFxNTSM.paper()
+    sweeps_spec = {f"base: step {st.sweep_dt:g} s": (fofx.first_sample, st.sweep_dt),
+                   "first sample: mean over [0, h]": ("mean", st.sweep_dt),
+                   f"step {2 * st.sweep_dt:g} s": (fofx.first_sample, 2 * st.sweep_dt)}  # fmt: skip
+    plan = [("base", None)] + [("toggle", t) for t in toggles(st.base())]
+    plan += [("sweep", v) for v in sweeps_spec.values()] + [("ideal", None), ("readings", None)]
+    results: dict[tuple, object] = {}
 
-        # 2. the fixed-time check, its variants, and the ideal sliding motion
-        fofx = control.FoFxNTSM.paper()
-        sweeps = {f"base: step {st.sweep_dt:g} s": _sweep(st, tick, fofx, st.sweep_dt)}
-        sweeps["first sample: mean over [0, h]"] = _sweep(
-            st, tick, fofx.replace(first_sample="mean"), st.sweep_dt
-        )
-        sweeps[f"step {2 * st.sweep_dt:g} s"] = _sweep(st, tick, fofx, 2 * st.sweep_dt)
-        tick("ideal sliding motion")
-        ideal = ideal_sliding.fixed_time_study(
-            st.sweep_magnitudes,
-            horizon=max(10.0, st.sweep_horizon),
-            threshold=st.sweep_threshold / math.sqrt(3.0),
-        )
-        bounds = theory.settling_time_bound(fofx)
+    def done(r: tuple) -> None:
+        kind, arg, value = r
+        results[(kind, arg)] = value
+        tick(f"robustness: {arg.label}" if kind == "toggle" else kind)
 
-        # 3. the readings of the unstated settings
-        atd = (unique.get(alias.get("rms_case2/b", ""), (2, control.ATDENTSM.paper())))[1]
-        rd = readings.readings_table(
-            {"AFoFxNTSM": control.AFoFxNTSM.paper(), "ATDENTSM": atd},
-            dt=st.dt,
-            horizons=(st.horizon / 2, st.horizon) if st.is_quick else readings.HORIZONS,
-            control_dts=(st.control_dt,) if st.is_quick else readings.CONTROL_DTS,
-            t_w=st.t_w,
-            progress=tick,
-        )
-
-    except BaseException:
-        if pool is not None:
-            pool.terminate()
-            pool.join()
-        raise
-    rerun = {}
-    for setting, sums in _finish_pool(pool, pending, jobs, tick):
-        rerun[setting] = _expand(sums, alias)
-    return Runs(data, chosen, names, alias, base_sums, kept, rerun, sweeps, ideal, bounds, rd)
+    st.executor().map(_task, [(kind, st, unique, alias, arg) for kind, arg in plan], done)
+    base_u, kept = results[("base", None)]
+    sweeps = {label: results[("sweep", v)] for label, v in sweeps_spec.items()}
+    rerun = {t: _expand(results[("toggle", t)], alias) for kind, t in plan if kind == "toggle"}
+    bounds = theory.settling_time_bound(fofx)
+    return Runs(data, chosen, names, alias, _expand(base_u, alias), kept, rerun, sweeps,
+                results[("ideal", None)], bounds, results[("readings", None)])  # fmt: skip

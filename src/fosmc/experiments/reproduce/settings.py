@@ -12,6 +12,7 @@ import os
 
 from ... import metrics
 from ..paper.robustness import Setting
+from ..runs.runner import Executor
 
 __all__ = ["ReproduceSettings"]
 
@@ -44,9 +45,13 @@ class ReproduceSettings:
         A folder with ``fair_case1.json`` and ``fair_case2.json`` from
         ``fosmc tune --fair``; default the shipped data.
     workers : int
-        Processes for the robustness runs, besides this one, which runs the rest
-        (default: the cores but one, at least 1; 0 or 1 is not the same: 1 starts
-        one worker). Results do not depend on it.
+        Processes besides this one: the study runner's pool, which runs every
+        task of the reproduction, has ``workers + 1`` (default: the cores but
+        one, at least 1, so a pool of every core); 0 runs everything in this
+        process. Results do not depend on it.
+    scheduler : str, optional
+        ``"local"`` (a Dask LocalCluster of ``workers + 1``) or a Dask
+        scheduler's address; default the process pool.
     """
 
     horizon: float = 20.0
@@ -61,6 +66,7 @@ class ReproduceSettings:
     is_quick: bool = False
     fair_dir: str | None = None
     workers: int = dataclasses.field(default_factory=lambda: max(1, (os.cpu_count() or 2) - 1))
+    scheduler: str | None = None
 
     @classmethod
     def quick(cls, fmt: str = "png") -> ReproduceSettings:
@@ -86,8 +92,23 @@ class ReproduceSettings:
             raise ValueError(f"unknown format {self.fmt!r}; valid values are 'png', 'svg', 'pdf'")
         if isinstance(self.workers, bool) or not isinstance(self.workers, int) or self.workers < 0:
             raise ValueError(f"workers must be an integer >= 0, got {self.workers!r}")
+        if self.scheduler is not None and not isinstance(self.scheduler, str):
+            raise TypeError(f"scheduler must be None or a string, got {self.scheduler!r}")
         if not 0 < self.t_w < self.horizon:
             raise ValueError(f"t_w must lie in (0, horizon = {self.horizon:g}), got {self.t_w!r}")
+
+    def executor(self) -> Executor:
+        """Where the reproduction's tasks run (:class:`~fosmc.experiments.runs.Executor`).
+
+        Returns
+        -------
+        Executor
+            This process (``workers`` 0, no scheduler), else a pool or a Dask cluster.
+        """
+        if self.scheduler is None and self.workers == 0:
+            return Executor("serial", batch_size=1)
+        remote = self.scheduler not in (None, "serial", "local")
+        return Executor(self.scheduler, None if remote else self.workers + 1, batch_size=1)
 
     def base(self) -> Setting:
         """The base setting of the verdicts.
