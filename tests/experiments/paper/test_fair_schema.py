@@ -240,3 +240,17 @@ def test_nearest_to_skips_a_record_without_a_positive_finite_rms(bad):
     recs[0]["metrics"]["rms1_whole"] = bad
     near = fair.nearest_to(recs, (0.01, 0.01, 0.01))
     assert len(near) == len(recs) - 1 and all(r is not recs[0] for r in near)
+
+
+def test_the_search_summary_puts_no_bad_metric_on_a_front_and_counts_only_the_cap():
+    def rec(trial, rms, peak=10.0, chat=10.0, startup=100.0):
+        m = {"status": "ok", "rms_steady": rms, "peak_tau_steady": peak}
+        m |= {"chattering_steady": chat, "peak_tau_startup": startup, "startup_cap": 200.0}
+        return {"trial": trial, "params": {}, "metrics": m}
+
+    recs = [rec(0, 1e-3), rec(1, math.nan, peak=5.0), rec(2, 2e-3, chat=5.0), rec(3, 1e-4,
+            startup=300.0)]  # fmt: skip
+    out = fair.summarize_case(1, {"FoFxNTSM": recs}, fair.FairSettings(trials=2))
+    assert [r["trial"] for r in out["fronts"]["FoFxNTSM"]] == [0, 2]
+    assert out["chosen"]["FoFxNTSM"]["trial"] == 0
+    assert out["n_over_startup_cap"] == {"FoFxNTSM": 1}  # trial 3; the NaN run is no cap excess

@@ -54,7 +54,6 @@ from ...runs.runfiles import check_fingerprint, clear_folder, digest, scan_runs
 from ...runs.runner import Executor, run_pending
 from ..published import PAPER_RMS
 from .fronts import (
-    feasible,
     front,
     front_shift,
     nearest_to,
@@ -129,6 +128,11 @@ def _slim(r: dict) -> dict:
     return {"trial": r["trial"], "params": r["params"], "metrics": m}
 
 
+def _over_cap(m: dict) -> bool:
+    """Whether a finished run's start-up peak is beyond its cap (not: any other infeasibility)."""
+    return m.get("peak_tau_startup", 0.0) > m.get("startup_cap", float("inf"))
+
+
 def summarize_case(
     case: int, studies: dict[str, list[dict]], settings: FairSettings, budget_tol: float = 0.1
 ) -> dict:
@@ -187,7 +191,7 @@ def summarize_case(
             name: sum(r["metrics"].get("status") != "ok" for r in recs)
         }
         out["n_over_startup_cap"] = out.get("n_over_startup_cap", {}) | {
-            name: sum(r["metrics"].get("status") == "ok" and not feasible(r) for r in recs)
+            name: sum(r["metrics"].get("status") == "ok" and _over_cap(r["metrics"]) for r in recs)
         }
         out["startup_cap"] = recs[0]["metrics"].get("startup_cap")
         if case == 2 and name in PAPER_RMS:
