@@ -32,6 +32,8 @@ Modules
     :class:`FairSettings`, :func:`evaluate` and :func:`run_study` (one study).
 :mod:`fosmc.experiments.paper.fair.fronts`
     Pareto fronts, hypervolume, convergence (:func:`front_shift`), choice on a front.
+:mod:`fosmc.experiments.paper.fair.schema`
+    The schema of a ``fair_case<k>.json``, checked by :func:`load_fair`.
 This module runs the whole job (:func:`tune_fair`) and reads its data
 (:func:`load_fair`).
 """
