@@ -58,6 +58,24 @@ def _temp(path: Path, suffix: str = ".tmp") -> tuple[int, str]:
     return tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=suffix)
 
 
+def _temp_named(path: Path, suffix: str = ".tmp") -> tuple[int, str]:
+    """:func:`_temp`, whose error (a full disk, a read-only folder) names ``path``."""
+    try:
+        return _temp(path, suffix)
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from None
+
+
+def _name_the_target(exc: BaseException, path: Path, tmp: str) -> None:
+    """Raise ``exc`` again naming ``path`` if it is an OSError that names no file, or the temporary.
+
+    A write that fails (``ENOSPC``: the disk is full) raises an OSError with no
+    file name; the message the user sees must say which file was not written.
+    """
+    if isinstance(exc, OSError) and exc.errno is not None and exc.filename in (None, tmp):
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from exc
+
+
 def atomic_write(path: str | Path, write: Callable[[IO[bytes]], Any]) -> Path:
     """Call ``write(fh)`` on a fresh temporary binary file, then rename it to ``path``.
 
@@ -74,15 +92,16 @@ def atomic_write(path: str | Path, write: Callable[[IO[bytes]], Any]) -> Path:
         ``path``.
     """
     path = Path(path)
-    fd, tmp = _temp(path)
+    fd, tmp = _temp_named(path)
     try:
         os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes it 0600: give it ordinary permissions
         with os.fdopen(fd, "wb") as fh:
             write(fh)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
+        _name_the_target(exc, path, tmp)
         raise
     return path
 
@@ -113,15 +132,16 @@ def atomic_save_path(path: str | Path, save: Callable[[Path], Any]) -> Path:
     that file is then renamed to ``path``.
     """
     path = Path(path)
-    fd, tmp = _temp(path, suffix=path.suffix)
+    fd, tmp = _temp_named(path, suffix=path.suffix)
     try:
         os.fchmod(fd, 0o666 & ~_umask())
         os.close(fd)
         save(Path(tmp))
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
+        _name_the_target(exc, path, tmp)
         raise
     return path
 

@@ -27,7 +27,9 @@ def _writable(path: str) -> None:
 
 def _cmd_reproduce(args: argparse.Namespace) -> int:
     from ..experiments.reproduce import ReproduceSettings, reproduce
+    from ..experiments.runs.ownership import check_own_folder
 
+    check_own_folder(Path(args.out), "reproduce")  # before _writable creates or writes in it
     _writable(args.out)
     st = ReproduceSettings.quick(args.format) if args.quick else ReproduceSettings(fmt=args.format)
     if args.fair_data is not None:

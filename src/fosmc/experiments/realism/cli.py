@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from pathlib import Path
 
 __all__ = ["add_parser", "main"]
 
@@ -79,12 +80,14 @@ def main(args: argparse.Namespace) -> int:
     """
     from ..._extras import require
     from ..._io import check_output_dir
-    from .study import run_study
+    from ..runs.ownership import check_own_folder
+    from .study import RECORD, SUBFOLDERS, run_study
 
     _check(args)
     if args.scheduler not in (None, "serial"):
         require("distributed", "dist", f"scheduler {args.scheduler!r} (Dask)")
     out = args.out or (QUICK_OUT if args.quick else DEFAULT_OUT)
+    check_own_folder(Path(out), "realism", record=RECORD, subfolders=SUBFOLDERS)  # before mkdir
     check_output_dir(out, "--out")
     st = _settings(args)
     from ..._progress import Progress  # the bar of fosmc sweep and tune

@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..._io import atomic_savefig
+from .traces import load_trace, trace_path
 
 __all__ = ["ENCODER_FIG", "HEATMAP", "TORQUE_FIG", "encoder_figure", "heatmap", "torque_figure"]
 
@@ -92,17 +94,15 @@ def heatmap(path: Path, cells: dict, conds: list, ents: list, quick: bool) -> Pa
     return path
 
 
-def _load(traces: Path, index: int | None) -> dict | None:
-    if index is None:
+def _load(traces: Path, spec: Any, study: str) -> dict | None:
+    """The checked trace of ``spec`` (None: no run, or no trace: it diverged or failed)."""
+    if spec is None:
         return None
-    p = traces / f"run-{index:06d}.npz"
-    if not p.is_file():
-        return None
-    with np.load(p) as d:
-        return {k: d[k] for k in d.files}
+    return load_trace(trace_path(traces, spec), spec, study)
 
 
-def torque_figure(path: Path, traces: Path, picks: dict, quick: bool, t_end: float = 2.0) -> Path:
+def torque_figure(path: Path, traces: Path, picks: dict, quick: bool, t_end: float = 2.0, *,
+                  study: str = "") -> Path:  # fmt: skip
     """Applied torque of each joint under saturation, with the limits dashed.
 
     Parameters
@@ -112,22 +112,30 @@ def torque_figure(path: Path, traces: Path, picks: dict, quick: bool, t_end: flo
     traces : Path
         The folder of the traced runs.
     picks : dict
-        (condition label, controller label) -> run index, one column each.
+        (condition label, controller label) -> its traced run (a RunSpec, or
+        None), one column each.
     quick : bool
         Mark the figure as from a quick study.
     t_end : float
         Plot [0, t_end] s.
+    study : str
+        The study's fingerprint, which each trace must record.
 
     Returns
     -------
     Path
         ``path``, written.
+
+    Raises
+    ------
+    TraceError
+        If a trace is unreadable or not its run's (:func:`.traces.load_trace`).
     """
     plt = _plt()
     fig, axes = plt.subplots(3, max(1, len(picks)), figsize=(3.6 * max(1, len(picks)), 6.5),
                              squeeze=False, sharex=True)  # fmt: skip
     for j, ((cl, el), idx) in enumerate(picks.items()):
-        d = _load(traces, idx)
+        d = _load(traces, idx, study)
         for i in range(3):
             ax = axes[i, j]
             if d is None:
@@ -151,7 +159,7 @@ def torque_figure(path: Path, traces: Path, picks: dict, quick: bool, t_end: flo
 
 
 def encoder_figure(path: Path, traces: Path, picks: dict, resolution: np.ndarray,
-                   quick: bool) -> Path:  # fmt: skip
+                   quick: bool, *, study: str = "") -> Path:  # fmt: skip
     """Tracking error |q - q_d| of each joint, ideal sensor against quantized encoders.
 
     Parameters
@@ -161,23 +169,30 @@ def encoder_figure(path: Path, traces: Path, picks: dict, resolution: np.ndarray
     traces : Path
         The folder of the traced runs.
     picks : dict
-        controller label -> {"ideal": index, "encoder": index}.
+        controller label -> {"ideal": spec, "encoder": spec} (RunSpec or None).
     resolution : ndarray
         The encoder resolution per joint, rad (drawn as a dotted line).
     quick : bool
         Mark the figure as from a quick study.
+    study : str
+        The study's fingerprint, which each trace must record.
 
     Returns
     -------
     Path
         ``path``, written.
+
+    Raises
+    ------
+    TraceError
+        If a trace is unreadable or not its run's (:func:`.traces.load_trace`).
     """
     plt = _plt()
     fig, axes = plt.subplots(3, max(1, len(picks)), figsize=(4.2 * max(1, len(picks)), 6.5),
                              squeeze=False, sharex=True)  # fmt: skip
     for j, (el, idx) in enumerate(picks.items()):
         for name, style in (("ideal", "-"), ("encoder", "-")):
-            d = _load(traces, idx.get(name))
+            d = _load(traces, idx.get(name), study)
             if d is None:  # only a finished run leaves a trace
                 if idx.get(name) is not None:
                     axes[0, j].text(0.98, 0.9 if name == "ideal" else 0.78,
@@ -193,7 +208,8 @@ def encoder_figure(path: Path, traces: Path, picks: dict, resolution: np.ndarray
             axes[i, j].axhline(resolution[i], ls=":", c="k", lw=0.8)
             axes[i, j].set_ylabel(f"|ε{i + 1}|, rad", fontsize=7)
         axes[0, j].set_title(el, fontsize=8)
-        axes[0, j].legend(fontsize=6)
+        if axes[0, j].get_legend_handles_labels()[0]:  # a controller not in the study: no lines
+            axes[0, j].legend(fontsize=6)
         axes[-1, j].set_xlabel("t, s", fontsize=7)
     fig.suptitle("tracking error, ideal sensor vs quantized encoders (dotted: one count)"
                  + (" (QUICK study)" if quick else ""), fontsize=9)  # fmt: skip

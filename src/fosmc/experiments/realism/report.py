@@ -100,12 +100,13 @@ HEAD = ["controller", "steady RMS, rad", "start-up RMS to q_d, rad", "start-up p
         "diverged"]  # fmt: skip
 
 
-def _traces(specs: list, key: str, entry: str) -> int | None:
-    return next((s.index for s in specs if s.condition == key and s.entry == entry and s.trace),
+def _traces(specs: list, key: str, entry: str):
+    return next((s for s in specs if s.condition == key and s.entry == entry and s.trace),
                 None)  # fmt: skip
 
 
-def _figures(out: Path, cells: dict, conds: list, ents: list, specs: list, quick: bool) -> list:
+def _figures(out: Path, cells: dict, conds: list, ents: list, specs: list, quick: bool,
+             study: str) -> list:  # fmt: skip
     blocks = []
     fg.heatmap(out / fg.HEATMAP, cells, conds, ents, quick)
     blocks.append(("fig", fg.HEATMAP, "median steady RMS error per condition (rows) and "
@@ -118,14 +119,16 @@ def _figures(out: Path, cells: dict, conds: list, ents: list, specs: list, quick
             if ck in keys:
                 picks[(cl, el)] = _traces(specs, ck, ek)
     if picks:
-        fg.torque_figure(out / fg.TORQUE_FIG, out / "traces", picks, quick)
+        fg.torque_figure(out / fg.TORQUE_FIG, out / "traces", picks, quick, study=study)
         blocks.append(("fig", fg.TORQUE_FIG, "applied torque of joints 1-3 over the first "
                        "2 s under saturation (Case 2, paper gains)"))  # fmt: skip
     if "encoder" in keys:
         enc = {el: {"ideal": _traces(specs, "ideal", ek), "encoder": _traces(specs, "encoder", ek)}
                for ek, el in (("case2/AFoFxNTSM/paper", "AFoFxNTSM paper"),
                               ("case2/ATDENTSM/paper", "ATDENTSM paper"))}  # fmt: skip
-        fg.encoder_figure(out / fg.ENCODER_FIG, out / "traces", enc, encoder_resolution(), quick)
+        fg.encoder_figure(
+            out / fg.ENCODER_FIG, out / "traces", enc, encoder_resolution(), quick, study=study
+        )
         blocks.append(("fig", fg.ENCODER_FIG, "tracking error with an ideal sensor and with the "
                        "PUMA's quantized encoders (Case 2, paper gains)"))  # fmt: skip
     return blocks
@@ -196,7 +199,7 @@ def _platforms(names: list[str]) -> str:
 
 
 def write_report(out: Path, st, conds: list, ents: list, cells: dict, counts: dict,
-                 specs: list) -> dict:  # fmt: skip
+                 specs: list, study: str = "") -> dict:  # fmt: skip
     """Write the figures, ``realism.md``, ``realism.html`` and ``realism.json`` into ``out``.
 
     Parameters
@@ -214,6 +217,8 @@ def write_report(out: Path, st, conds: list, ents: list, cells: dict, counts: di
         fingerprints of the platforms that computed the runs.
     specs : list of RunSpec
         The plan (to find the traced runs).
+    study : str
+        The study's fingerprint, which each trace must record.
 
     Returns
     -------
@@ -251,7 +256,7 @@ def write_report(out: Path, st, conds: list, ents: list, cells: dict, counts: di
                         "start-up RMS is taken against q_d (with a blended start, the "
                         "controller tracks a blended q_r over the first "
                         f"{BLEND_TIME:g} s)."))  # fmt: skip
-    blocks += _figures(out, cells, conds, ents, specs, st.is_quick)
+    blocks += _figures(out, cells, conds, ents, specs, st.is_quick, study)
     blocks += [("h2", "Median steady RMS, rad (the heat map's numbers)"),
                ("table", ["condition"] + [f"C{e.case} {e.label}" for e in ents],
                 [[c.label] + [("diverged" if cells[c.key][e.key]["status"] == "diverged"

@@ -3,7 +3,7 @@
 It reuses the sweep machinery: :func:`fosmc.experiments.runs.executors.map_tasks`
 (serial, process pool or Dask) and the run files of
 :mod:`fosmc.experiments.runs.runfiles` (a fingerprint of the study's configuration
-in ``runs/realism.json``, one hashed and checksummed ``runs/run-NNNNNN.json``
+in ``realism-study.json``, one hashed and checksummed ``runs/run-NNNNNN.json``
 per finished run, written atomically). A killed study, run again, finds the
 files of the runs it finished and repeats none of them.
 
@@ -25,12 +25,12 @@ from typing import Any
 import numpy as np
 
 from ... import metrics
-from ..._io import atomic_save_path
 from ...sim import SimulationDiverged
 from ...sim.platform import compile_platform
 from ...simulation import simulate
 from . import conditions as cd
 from .controllers import Entry
+from .traces import save_trace, trace_path
 
 __all__ = ["KEEP", "TRACED", "RunSpec", "job", "plan", "run_one", "saturation"]
 
@@ -149,21 +149,18 @@ def _row(res: Any, setup: cd.RunSetup, t_w: float) -> dict[str, Any]:
     return m
 
 
-def _save_trace(path: Path, res: Any, setup: cd.RunSetup) -> None:
+def _save_trace(path: Path, res: Any, setup: cd.RunSetup, spec: RunSpec, study: str) -> None:
     k = max(1, res.time.size // TRACE_POINTS)
     qd_ref = setup.reference.reference_at(res.time[::k])[0]
     lim = setup.tau_max
     lim = np.full(res.tau.shape[1], np.inf) if lim is None else np.asarray(lim)
-
-    def save(p: Path) -> None:
-        np.savez(p, time=res.time[::k], error=res.q[::k] - qd_ref, tau=res.tau[::k],
-                 tau_max=lim)  # fmt: skip
-
-    atomic_save_path(path, save)
+    arrays = {"time": res.time[::k], "error": res.q[::k] - qd_ref, "tau": res.tau[::k],
+              "tau_max": lim}  # fmt: skip
+    save_trace(path, spec, study, arrays)
 
 
 def run_one(spec: RunSpec, entry: Entry, cond: cd.Condition, horizon: float, dt: float,
-            t_w: float, traces: Path | None = None) -> dict:  # fmt: skip
+            t_w: float, traces: Path | None = None, study: str = "") -> dict:  # fmt: skip
     """Simulate one run and return its row; a divergence is recorded, never raised.
 
     Parameters
@@ -180,6 +177,8 @@ def run_one(spec: RunSpec, entry: Entry, cond: cd.Condition, horizon: float, dt:
         End of the start-up window, s.
     traces : Path, optional
         Folder for the trace of a ``spec.trace`` run.
+    study : str
+        The study's fingerprint, recorded in the trace (:mod:`.traces`).
 
     Returns
     -------
@@ -201,7 +200,7 @@ def run_one(spec: RunSpec, entry: Entry, cond: cd.Condition, horizon: float, dt:
         return row | {"status": "error", "message": msg}
     row |= _row(res, st, t_w)
     if spec.trace and traces is not None:
-        _save_trace(traces / f"run-{spec.index:06d}.npz", res, st)
+        _save_trace(trace_path(traces, spec), res, st, spec, study)
     return row
 
 
@@ -212,7 +211,7 @@ def _platform() -> str:
 
 
 def job(spec: RunSpec, entries: dict[str, Entry], horizon: float, dt: float, t_w: float,
-        traces: Path | None) -> dict:  # fmt: skip
+        traces: Path | None, study: str = "") -> dict:  # fmt: skip
     """The study's job for the runner: one run's row, stamped with this worker's platform.
 
     Parameters
@@ -225,6 +224,8 @@ def job(spec: RunSpec, entries: dict[str, Entry], horizon: float, dt: float, t_w
         Simulated time, plant step and end of the start-up window, s.
     traces : Path, optional
         Folder for the traces of the traced runs.
+    study : str
+        The study's fingerprint, recorded in each trace.
 
     Returns
     -------
@@ -233,6 +234,6 @@ def job(spec: RunSpec, entries: dict[str, Entry], horizon: float, dt: float, t_w
         fingerprint of the worker that ran it (a cluster may mix machines).
     """
     row = run_one(spec, entries[spec.entry], cd.condition(spec.condition), horizon, dt, t_w,
-                  traces)  # fmt: skip
+                  traces, study)  # fmt: skip
     row["platform"] = _platform()
     return row

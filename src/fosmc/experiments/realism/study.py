@@ -15,7 +15,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import shutil
+import re
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
@@ -24,18 +24,23 @@ from typing import Any
 import numpy as np
 
 from ... import __version__, metrics
-from ..._io import check_replaceable, folder_lock
+from ..._io import folder_lock
 from ...sim.platform import compile_platform
-from ..runs.publish import MANIFEST, publish
+from ..runs.ownership import check_own_folder, signature
+from ..runs.publish import publish
 from ..runs.runfiles import RUN_FORMAT, check_fingerprint, digest, scan_runs
 from ..runs.runner import Executor, run_pending
 from . import conditions as cd
 from . import controllers as ct
 from . import runner
+from .traces import TraceError, load_trace, trace_path
 
 __all__ = ["METRICS", "RealismSettings", "aggregate", "run_study"]
 
 STUDY_FORMAT = 1
+RECORD = "realism-study.json"
+# the study's subfolders and the names of the files it writes there
+SUBFOLDERS = {"runs": r"run-\d{6,}\.json", "traces": r"run-\d{6,}\.npz"}
 # the metrics summarised over a cell's runs (median, quartiles, min, max)
 METRICS = (
     "rms_steady", "rms_startup", "rms_startup_qd", "peak_tau_startup", "peak_tau_steady",
@@ -206,6 +211,37 @@ def aggregate(rows: list[dict], conds: list[cd.Condition], ents: list[ct.Entry])
     return cells
 
 
+def _discard_runs(out: Path) -> None:
+    """Remove the study's run files, traces and record (``restart``), and nothing else."""
+    for sub, pattern in SUBFOLDERS.items():
+        for p in (out / sub).glob("*") if (out / sub).is_dir() else ():
+            if re.fullmatch(pattern, p.name) or p.name.startswith(".run-"):
+                p.unlink(missing_ok=True)
+    (out / RECORD).unlink(missing_ok=True)
+
+
+def _redo_bad_traces(out: Path, specs: list, fp: str, log: Callable[[str], None] | None) -> None:
+    """Run again each finished traced run whose trace is missing, damaged or another run's.
+
+    Its run file (valid, so the study's own) is removed, so that the runner
+    runs it again and writes both anew; the trace itself is replaced then.
+    """
+    good, _ = scan_runs(out, specs, fp)
+    for i, row in good.items():
+        spec = specs[i]
+        if not spec.trace or row.get("status") != "ok":
+            continue  # a diverged run leaves no trace
+        path = trace_path(out / "traces", spec)
+        try:
+            why = None if load_trace(path, spec, fp) is not None else f"trace {path}: missing"
+        except TraceError as exc:
+            why = str(exc)
+        if why:
+            (out / "runs" / f"run-{i:06d}.json").unlink(missing_ok=True)
+            if log:
+                log(f"{why}; run {i} is run again")
+
+
 def run_study(
     out: str | Path,
     settings: RealismSettings | None = None,
@@ -250,14 +286,13 @@ def run_study(
 
     st = RealismSettings() if settings is None else settings
     out = Path(out)
-    check_replaceable(out, (MANIFEST, "realism-study.json"), "fosmc realism")
+    check_own_folder(out, "realism", record=RECORD, subfolders=SUBFOLDERS)
     out.mkdir(parents=True, exist_ok=True)
     conds, ents = st.selected_conditions(), st.selected_entries()
     with folder_lock(out, "fosmc realism"):
+        check_own_folder(out, "realism", record=RECORD, subfolders=SUBFOLDERS)  # under the lock
         if restart:
-            shutil.rmtree(out / "runs", ignore_errors=True)
-            shutil.rmtree(out / "traces", ignore_errors=True)
-            (out / "realism-study.json").unlink(missing_ok=True)
+            _discard_runs(out)
         (out / "runs").mkdir(exist_ok=True)
         cfg = config(st, conds, ents)
         fp = digest(cfg)
@@ -266,7 +301,8 @@ def run_study(
         specs = runner.plan(conds, ents, st.seeds, st.seed)
         (out / "traces").mkdir(parents=True, exist_ok=True)
         job = partial(runner.job, entries={e.key: e for e in ents}, horizon=st.horizon, dt=st.dt,
-                      t_w=st.t_w, traces=out / "traces")  # fmt: skip
+                      t_w=st.t_w, traces=out / "traces", study=fp)  # fmt: skip
+        _redo_bad_traces(out, specs, fp, log)
         done = run_pending(job, specs, out, fp, Executor(scheduler, workers),
                            keep=runner.KEEP, progress=progress)  # fmt: skip
         counts = {"total": done.total, "done_before": done.done_before,
@@ -278,6 +314,7 @@ def run_study(
         counts["platforms"] = sorted({str(r.get("platform", "unknown")) for r in rows})
         cells = aggregate(rows, conds, ents)
         manifest = {
+            **signature("realism"),
             "fosmc": __version__,
             "quick": st.is_quick,
             "fingerprint": fp,
@@ -285,8 +322,10 @@ def run_study(
             "run_platforms": counts["platforms"],
         }
         result = publish(out, lambda stage: write_report(stage, st, conds, ents, cells, counts,
-                                                         specs),
-                         manifest, carry=("realism-study.json", "runs", "traces"))  # fmt: skip
+                                                         specs, fp),
+                         manifest, carry=(RECORD, "runs", "traces"),
+                         check=lambda: check_own_folder(out, "realism", record=RECORD,
+                                                        subfolders=SUBFOLDERS))  # fmt: skip
     files = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
     result |= {"counts": counts, "cells": cells, "out": out, "files": files}
     return result

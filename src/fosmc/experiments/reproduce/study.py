@@ -24,7 +24,6 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ... import __version__, control, robots, scenarios
-from ..._io import check_replaceable
 from ...sim.platform import compile_platform
 from ...simulation import simulate
 from ..paper import claims
@@ -32,7 +31,8 @@ from ..paper import one_controller_claims as claims_single
 from ..paper.adaptation import adaptation_report
 from ..paper.fair import space as fair_space
 from ..paper.fair.figure import pareto_figure
-from ..runs.publish import MANIFEST, publish
+from ..runs.ownership import check_own_folder, signature
+from ..runs.publish import publish
 from .figures import paper_figures
 from .report import write_report
 from .runs import run_all
@@ -52,8 +52,11 @@ def reproduce(
     Parameters
     ----------
     out : path
-        Output folder: absent, empty, or a finished earlier reproduction (one with
-        ``MANIFEST.json``), which is replaced whole. Everything is written into a
+        Output folder: absent, empty, or a finished earlier reproduction (signed by
+        its ``MANIFEST.json``, and holding only the files it lists), which is
+        replaced whole; any other folder is refused
+        (:func:`~fosmc.experiments.runs.ownership.check_own_folder`), so that no
+        file that fosmc reproduce did not write is deleted. Everything is written into a
         staging folder beside it and renamed into place only once complete, so a
         killed run leaves the previous folder as it was; ``MANIFEST.json`` lists
         the files, the date and whether the run was quick.
@@ -71,10 +74,11 @@ def reproduce(
     """
     st = ReproduceSettings() if settings is None else settings
     out = Path(out)
-    check_replaceable(out, (MANIFEST,), "fosmc reproduce")
-    manifest = {"fosmc": __version__, "quick": st.is_quick, "platform": compile_platform()}
+    check_own_folder(out, "reproduce")
+    manifest = {**signature("reproduce"), "fosmc": __version__, "quick": st.is_quick,
+                "platform": compile_platform()}  # fmt: skip
     result = publish(out, lambda stage: _reproduce_into(stage, st, progress or (lambda _: None)),
-                     manifest)  # fmt: skip
+                     manifest, check=lambda: check_own_folder(out, "reproduce"))  # fmt: skip
     result["files"] = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
     return result
 

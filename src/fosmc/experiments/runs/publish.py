@@ -7,14 +7,23 @@ hard-linked into it; ``MANIFEST.json`` records what is in it and where it
 came from; and the staging folder then replaces the output folder by two
 renames. A reader never sees half a report, and a study killed while
 reporting leaves the previous folder as it was, with no staging folder.
+
+A study killed so hard that it could not remove its staging folder (SIGKILL,
+a power cut) leaves it behind; the next :func:`publish` beside the same
+folder removes it (:func:`remove_stale_stages`), but only if it is one of
+fosmc's: its name is ``.<out>.staging-XXXXXXXX``, it holds fosmc's marker
+file, and the process that made it, on this machine, is dead.
 """
 
 from __future__ import annotations
 
+import contextlib
 import datetime
 import json
 import os
+import re
 import shutil
+import socket
 import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -22,9 +31,10 @@ from typing import Any, TypeVar
 
 from ..._io import atomic_write_text, swap_in
 
-__all__ = ["MANIFEST", "publish"]
+__all__ = ["MANIFEST", "STAGE_MARKER", "publish", "remove_stale_stages"]
 
 MANIFEST = "MANIFEST.json"
+STAGE_MARKER = ".fosmc-staging"  # in a staging folder while it is built: who is building it
 R = TypeVar("R")
 
 
@@ -45,8 +55,66 @@ def _carry(out: Path, stage: Path, names: Sequence[str]) -> None:
                 shutil.copy2(p, stage / name / p.name)
 
 
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` of this machine exists (another user's counts as alive)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # PermissionError: it exists
+        return True
+    return True
+
+
+def _stale(stage: Path) -> bool:
+    """Whether ``stage`` is a staging folder of fosmc's whose maker, on this machine, is dead."""
+    if stage.is_symlink() or not stage.is_dir():
+        return False
+    marker = stage / STAGE_MARKER
+    try:
+        if stage.stat().st_uid != os.getuid() or marker.is_symlink() or not marker.is_file():
+            return False
+        who = json.loads(marker.read_bytes())
+    except (OSError, ValueError):
+        return False
+    if not (isinstance(who, dict) and who.get("host") == socket.gethostname()
+            and isinstance(who.get("pid"), int) and not isinstance(who["pid"], bool)):  # fmt: skip
+        return False
+    return who["pid"] != os.getpid() and not _alive(who["pid"])
+
+
+def remove_stale_stages(out: Path) -> list[Path]:
+    """Remove the staging folders of ``out`` left by a killed fosmc, and nothing else.
+
+    A folder beside ``out`` is removed only if its name is that of a staging
+    folder of ``out`` (``.<name>.staging-`` and the 8 characters of
+    :func:`tempfile.mkdtemp`), it is a real folder of this user, it holds
+    fosmc's marker file (:data:`STAGE_MARKER`), and the process the marker
+    names is of this machine and no longer runs.
+
+    Parameters
+    ----------
+    out : Path
+        The output folder.
+
+    Returns
+    -------
+    list of Path
+        The folders removed.
+    """
+    pattern = re.compile(rf"\.{re.escape(out.name)}\.staging-[a-z0-9_]{{8}}")
+    removed = []
+    if not out.parent.is_dir():
+        return removed
+    for p in sorted(out.parent.iterdir()):
+        if pattern.fullmatch(p.name) and _stale(p):
+            shutil.rmtree(p, ignore_errors=True)
+            removed.append(p)
+    return removed
+
+
 def publish(out: Path, build: Callable[[Path], R], manifest: dict[str, Any], *,
-            carry: Sequence[str] = ()) -> R:  # fmt: skip
+            carry: Sequence[str] = (), check: Callable[[], None] | None = None) -> R:  # fmt: skip
     """Build a study's folder in a staging folder and rename it into place as ``out``.
 
     Parameters
@@ -57,11 +125,16 @@ def publish(out: Path, build: Callable[[Path], R], manifest: dict[str, Any], *,
     build : callable
         ``build(stage) -> result`` writes the report into the folder ``stage``.
     manifest : dict
-        The first entries of ``MANIFEST.json``; ``date`` (UTC) and ``files``
-        (the names in the folder) are added after them.
+        The first entries of ``MANIFEST.json`` (a study's signature first:
+        :func:`fosmc.experiments.runs.ownership.signature`); ``date`` (UTC) and
+        ``files`` (the names in the folder) are added after them.
     carry : sequence of str
         Files or folders of ``out`` taken over into the new folder (the run
         files a report was built from).
+    check : callable, optional
+        Called once the new folder is built, just before it replaces ``out``
+        (it raises to refuse: for instance, a file of someone else's appeared
+        in ``out`` while the report was built).
 
     Returns
     -------
@@ -69,13 +142,21 @@ def publish(out: Path, build: Callable[[Path], R], manifest: dict[str, Any], *,
         What ``build`` returned.
     """
     out.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale_stages(out)
     stage = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.staging-"))
     try:
+        marker = {"pid": os.getpid(), "host": socket.gethostname()}
+        atomic_write_text(stage / STAGE_MARKER, json.dumps(marker) + "\n")
         _carry(out, stage, carry)
         result = build(stage)
         now = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
-        full = {**manifest, "date": now, "files": sorted(p.name for p in stage.iterdir())}
+        names = sorted(p.name for p in stage.iterdir() if p.name != STAGE_MARKER)
+        full = {**manifest, "date": now, "files": names}
         atomic_write_text(stage / MANIFEST, json.dumps(full, indent=1) + "\n")
+        if check is not None:
+            check()
+        with contextlib.suppress(FileNotFoundError):
+            (stage / STAGE_MARKER).unlink()
         swap_in(stage, out)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)

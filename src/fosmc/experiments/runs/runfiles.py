@@ -7,6 +7,20 @@
   (the fingerprint and the spec) and a checksum of both; a stray, truncated,
   edited or foreign file is named in a :class:`SweepWarning` and never counted.
 
+What the hashes protect against, and what not. The spec hash binds a file to
+one run of one study: a file copied from another study (another
+fingerprint), or renamed to another run's name, is refused. The checksum
+finds a file cut short, damaged, or edited by hand without recomputing it.
+Neither is a signature: both are computed from what the folder itself holds
+(the fingerprint is in its record), with no secret, so someone who edits a
+row and recomputes the checksum by :func:`run_file`'s rule makes a file that
+is counted. The run files are as trustworthy as the folder they are in: run
+a study received from someone you do not trust again from scratch
+(``--restart``). A checksum keyed with the fingerprint would not stop such
+an edit either (the fingerprint is in the folder); it would only change
+every run file's bytes, which the bit-identity comparison of sweeps reads,
+and refuse every study made so far: so the format stays as it is.
+
 The caller holds the folder's lock (:func:`fosmc._io.folder_lock`).
 """
 

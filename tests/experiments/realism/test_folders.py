@@ -1,0 +1,87 @@
+"""fosmc realism replaces only its own folder, and deletes no file it did not write."""
+
+import json
+import shutil
+from pathlib import Path
+
+import pytest
+
+from fosmc.experiments.realism.study import RealismSettings, run_study
+
+TINY = RealismSettings.quick(conditions=("ideal",), entries=("case2/AFoFxNTSM/paper",),
+                             horizon=1.5)  # fmt: skip
+
+
+def tree(folder: Path) -> dict[str, bytes]:
+    """Every file under ``folder`` (its relative path -> its bytes)."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and not p.name.startswith(".fosmc")}  # fmt: skip
+
+
+def users_folder(out: Path, manifest: dict | None) -> dict[str, bytes]:
+    out.mkdir(parents=True)
+    (out / "notes.txt").write_text("my notes")
+    (out / "data").mkdir()
+    (out / "data" / "results.csv").write_text("a,b\n1,2\n")
+    if manifest is not None:
+        (out / "MANIFEST.json").write_text(json.dumps(manifest))
+    return tree(out)
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory) -> Path:
+    """A finished tiny realism study (its folder is copied by the tests, never changed)."""
+    out = tmp_path_factory.mktemp("realism") / "study"
+    run_study(out, TINY, scheduler="serial")
+    return out
+
+
+@pytest.mark.parametrize(
+    "manifest",
+    [{"files": ["notes.txt", "data"], "tool": "my own"},  # another tool's manifest
+     {"fosmc": "0.1", "quick": True, "platform": {}, "date": "2026", "files": ["notes.txt"]}],
+)  # fmt: skip
+def test_a_folder_of_a_users_files_with_a_manifest_is_refused(tmp_path, manifest):
+    out = tmp_path / "mine"
+    before = users_folder(out, manifest)
+    with pytest.raises(OSError, match=r"not of fosmc realism|did not write"):
+        run_study(out, TINY, scheduler="serial")
+    assert tree(out) == before
+
+
+def test_the_folder_of_fosmc_reproduce_and_a_link_to_it_are_refused(tmp_path):
+    out = tmp_path / "reproduced"
+    out.mkdir()
+    (out / "report.md").write_text("a reproduction")
+    (out / "MANIFEST.json").write_text(json.dumps({
+        "producer": "fosmc", "command": "reproduce", "fosmc": "0", "quick": True,
+        "platform": {}, "date": "2026-12-21T00:00:00+00:00", "files": ["report.md"]}))  # fmt: skip
+    before = tree(out)
+    with pytest.raises(OSError, match="holds the output of fosmc reproduce"):
+        run_study(out, TINY, scheduler="serial")
+    link = tmp_path / "link"
+    link.symlink_to(out)
+    with pytest.raises(OSError, match="symbolic link"):
+        run_study(link, TINY, scheduler="serial")
+    assert tree(out) == before and link.is_symlink()
+
+
+def test_restart_deletes_only_the_studys_files(tmp_path, study):
+    out = tmp_path / "foreign"
+    before = users_folder(out, None)
+    (out / "realism-study.json").write_text('{"kind": "something else"}')
+    before = tree(out)
+    with pytest.raises(OSError, match=r"realism-study\.json that fosmc realism did not write"):
+        run_study(out, TINY, scheduler="serial", restart=True)
+    assert tree(out) == before
+    own = tmp_path / "own"
+    shutil.copytree(study, own)
+    for extra in ("notes.txt", "runs/mine.txt", "traces/plot.npz"):
+        (own / extra).write_text("a user's file")
+        before = tree(own)
+        with pytest.raises(OSError, match=f"did not write \\({extra}\\)"):
+            run_study(own, TINY, scheduler="serial", restart=True)
+        assert tree(own) == before
+        (own / extra).unlink()
+    r = run_study(own, TINY, scheduler="serial", restart=True)  # its own folder: restarted
+    assert r["counts"]["executed"] == 1

@@ -1,0 +1,120 @@
+"""The realism traces: checked when read (a bad one is named and its run made again), and a
+resumed study that equals an uninterrupted one, file for file."""
+
+import json
+import re
+import shutil
+import time
+from pathlib import Path
+
+import pytest
+
+from fosmc.experiments.realism.study import RealismSettings, run_study
+
+ENTRIES = ("case2/AFoFxNTSM/paper", "case2/ATDENTSM/paper")
+# ideal and encoder: every run traced, and the encoder figure reads the traces
+TRACED = RealismSettings.quick(conditions=("ideal", "encoder"), entries=ENTRIES[:1], horizon=1.5)
+
+
+def tree(folder: Path) -> dict[str, bytes]:
+    """Every file under ``folder`` (its relative path -> its bytes), fosmc's lock aside."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file() and not p.name.startswith(".fosmc")}  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def studies(tmp_path_factory) -> tuple[Path, Path]:
+    """The traced study, and the same study with another horizon (another fingerprint)."""
+    base = tmp_path_factory.mktemp("traces")
+    run_study(base / "a", TRACED, scheduler="serial")
+    other = RealismSettings.quick(conditions=("ideal", "encoder"), entries=ENTRIES[:1],
+                                  horizon=1.4)  # fmt: skip
+    run_study(base / "b", other, scheduler="serial")
+    return base / "a", base / "b"
+
+
+def _truncate(t: Path, other: Path) -> None:
+    p = t / "run-000000.npz"
+    p.write_bytes(p.read_bytes()[:200])
+
+
+def _swap(t: Path, other: Path) -> None:
+    a, b = (t / "run-000000.npz").read_bytes(), (t / "run-000001.npz").read_bytes()
+    (t / "run-000000.npz").write_bytes(b)
+    (t / "run-000001.npz").write_bytes(a)
+
+
+def _foreign(t: Path, other: Path) -> None:
+    shutil.copy(other / "traces" / "run-000000.npz", t / "run-000000.npz")
+
+
+@pytest.mark.parametrize(
+    ("damage", "why"),
+    [(_truncate, "truncated or unreadable"), (_swap, "records run 1 .*not run 0"),
+     (_foreign, "of another study")],
+)  # fmt: skip
+def test_a_bad_trace_is_named_and_its_run_made_again(studies, tmp_path, damage, why):
+    good, other = studies
+    out = tmp_path / "study"
+    shutil.copytree(good, out)
+    before = tree(out)
+    damage(out / "traces", other)
+    notes: list[str] = []
+    r = run_study(out, TRACED, scheduler="serial", log=notes.append)
+    said = " | ".join(notes)
+    assert re.search(f"trace {re.escape(str(out / 'traces' / 'run-000000.npz'))}: .*{why}", said)
+    assert "run 0 is run again" in said
+    assert r["counts"]["executed"] >= 1  # the damaged run (and a swapped partner) made again
+    after = tree(out)
+    for name in before:  # the traces and run files as they were before the damage
+        if name.startswith(("traces/", "runs/")):
+            assert after[name] == before[name], name
+
+
+def _comparable(name: str, data: bytes) -> bytes:
+    """A file's bytes without what states the session, not the study (see the test)."""
+    if name == "MANIFEST.json":
+        m = json.loads(data)
+        m.pop("date")
+        return json.dumps(m, sort_keys=True).encode()
+    if name.startswith("realism."):
+        text = data.decode()
+        text = re.sub(r"\d+ simulated now, \d+ found done", "N simulated now, M found done", text)
+        if name == "realism.json":
+            d = json.loads(text)
+            d["counts"].pop("executed"), d["counts"].pop("done_before")
+            text = json.dumps(d, sort_keys=True)
+        return text.encode()
+    return data
+
+
+@pytest.mark.slow
+def test_a_resumed_study_equals_an_uninterrupted_one_file_for_file(tmp_path):
+    """Every file is the same, but the date and the session's counts.
+
+    ``MANIFEST.json``'s date is when it was written; ``realism.json``, ``.md`` and
+    ``.html`` say how many runs this session simulated and how many it found done
+    (4 of 8 after the interruption, 0 of 8 uninterrupted).
+    """
+    st = RealismSettings.quick(conditions=("ideal", "encoder", "model_20"), entries=ENTRIES,
+                               horizon=1.5)  # fmt: skip
+    whole, resumed = tmp_path / "whole", tmp_path / "resumed"
+    run_study(whole, st, scheduler="serial")
+    time.sleep(2.1)  # the other study later, as a resumed one is (a zip's clock ticks in 2 s)
+
+    def interrupt(done, total):
+        if done >= 4:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(resumed, st, scheduler="serial", progress=interrupt)
+    assert len(list((resumed / "runs").glob("run-*.json"))) == 4
+    r = run_study(resumed, st, scheduler="serial")
+    assert r["counts"]["done_before"] == 4 and r["counts"]["executed"] == 4
+    a, b = tree(whole), tree(resumed)
+    assert sorted(a) == sorted(b)
+    assert sum(n.startswith("traces/") for n in a) >= 3  # the traced runs that did not diverge
+    differ = [n for n in a if a[n] != b[n]]
+    assert set(differ) <= {"MANIFEST.json", "realism.json", "realism.md", "realism.html"}
+    for name in a:
+        assert _comparable(name, a[name]) == _comparable(name, b[name]), name

@@ -1,0 +1,110 @@
+"""Publishing: whose folder it replaces, the staging folders a killed report leaves, full disks."""
+
+import errno
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import pytest
+
+from fosmc import _io
+from fosmc.experiments.runs.publish import publish
+
+
+def tree(folder: Path) -> dict[str, bytes]:
+    """Every file under ``folder`` (its relative path -> its bytes)."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*"))
+            if p.is_file()}  # fmt: skip
+
+
+KILLED = """
+import os, signal, sys
+from pathlib import Path
+from fosmc.experiments.runs.publish import publish
+
+def build(stage):
+    (stage / "report.md").write_text("half a report")
+    os.kill(os.getpid(), signal.SIGKILL)  # killed while reporting, no time to clean up
+
+publish(Path(sys.argv[1]), build, {"study": "t"})
+"""
+
+
+def test_a_killed_report_leaves_a_staging_folder_that_the_next_one_removes(tmp_path):
+    out = tmp_path / "study"
+    proc = subprocess.run([sys.executable, "-c", KILLED, str(out)], capture_output=True,
+                          timeout=120)  # fmt: skip
+    assert proc.returncode == -9, proc.stderr
+    (left,) = [p for p in tmp_path.iterdir() if p.name.startswith(".study.staging-")]
+    # look-alikes that are not a dead fosmc's: a user's folder of the same pattern, a staging
+    # folder whose maker still runs (this test's parent), and another folder's staging folder
+    users = tmp_path / ".study.staging-abcd1234"
+    users.mkdir()
+    (users / "mine.txt").write_text("keep")
+    alive = Path(tempfile.mkdtemp(dir=tmp_path, prefix=".study.staging-"))
+    marker = json.loads((left / ".fosmc-staging").read_text())
+    (alive / ".fosmc-staging").write_text(json.dumps(marker | {"pid": os.getppid()}))
+    other = tmp_path / f".other.{left.name.split('.', 2)[2]}"
+    left.rename(other)
+    (tmp_path / left.name).mkdir()
+    (tmp_path / left.name / ".fosmc-staging").write_text(json.dumps(marker))
+    keep = {p.name: tree(p) for p in (users, alive, other)}
+
+    publish(out, lambda stage: (stage / "report.md").write_text("whole report"), {"study": "t"})
+    assert (out / "report.md").read_text() == "whole report"
+    assert not (tmp_path / left.name).exists()  # the dead fosmc's staging folder is gone
+    assert {p.name: tree(p) for p in (users, alive, other)} == keep  # nothing else is touched
+    assert ".fosmc-staging" not in json.loads((out / "MANIFEST.json").read_text())["files"]
+    assert not (out / ".fosmc-staging").exists()
+
+
+class FullDisk:
+    """A file object whose writes fail as on a full disk (the error names no file)."""
+
+    def __init__(self, fh):
+        self.fh = fh
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.fh.close()
+
+    def write(self, data):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+
+@pytest.fixture
+def full_disk(monkeypatch):
+    real = os.fdopen
+    monkeypatch.setattr(_io.os, "fdopen", lambda fd, *a, **k: FullDisk(real(fd, *a, **k)))
+
+
+def test_a_full_disk_names_the_file_not_written(tmp_path, full_disk):
+    target = tmp_path / "report.md"
+    with pytest.raises(OSError) as info:
+        _io.atomic_write_text(target, "text")
+    assert info.value.errno == errno.ENOSPC and info.value.filename == str(target)
+    assert str(target) in str(info.value) and "No space left" in str(info.value)
+    assert list(tmp_path.iterdir()) == []  # no temporary left
+    out = tmp_path / "study"
+    with pytest.raises(OSError) as info:  # the manifest of a publication
+        publish(out, lambda stage: None, {"study": "t"})
+    assert info.value.errno == errno.ENOSPC
+    assert Path(info.value.filename).name in {"MANIFEST.json", ".fosmc-staging"}
+    assert Path(info.value.filename).name in str(info.value)
+    assert not out.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_a_full_disk_in_a_saver_that_takes_a_name_names_the_target(tmp_path):
+    target = tmp_path / "trace.npz"
+
+    def save(p: Path) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device", str(p))  # names the temporary
+
+    with pytest.raises(OSError) as info:
+        _io.atomic_save_path(target, save)
+    assert info.value.filename == str(target) and list(tmp_path.iterdir()) == []
