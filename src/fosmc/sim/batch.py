@@ -8,7 +8,8 @@ parameter vector: the plant's perturbation), a :class:`~fosmc.sim.Drive` and
 checks it (:func:`~fosmc.sim.closed_loop.closed_loop`), then the batch is
 packed run-first into arrays and run by one compiled call
 (:func:`fosmc.sim._batch_bind.batch_loop_for`), whose runs are spread over
-numba's threads. Each run accumulates the metrics of :mod:`fosmc.metrics` as
+threads (it releases the GIL). Each run accumulates the metrics of
+:mod:`fosmc.metrics` as
 it goes, and stops on its own when it diverges; only the runs listed in
 ``trace`` keep their full time series.
 
@@ -23,12 +24,14 @@ pairwise: the effort agrees to about 1e-15 relative.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
 
-from .._validation import check_finite_scalar, check_type
+from .._validation import check_finite_scalar, check_int, check_type
 from ..law import lowered
 from ..robots.base import Manipulator
 from ..scenarios import Scenario
@@ -145,6 +148,33 @@ def _runs(robot, controllers, scenarios, plants, nominal, drives, bounds, dt, co
     return loops
 
 
+def _threads(threads: int | None, B: int) -> int:
+    if threads is None:
+        try:
+            threads = len(os.sched_getaffinity(0))
+        except AttributeError:  # pragma: no cover - not Linux
+            threads = os.cpu_count() or 1
+        return max(1, min(threads, B))
+    return check_int("threads", threads, 1, None)
+
+
+def _spread(run, args: tuple, B: int, threads: int) -> None:
+    """Run ``run(*args, lo, hi)`` over chunks of the B runs on ``threads`` threads.
+
+    The compiled loop releases the GIL; the chunks are a few times more than
+    the threads, so that a thread whose runs diverged early takes another.
+    Each run is seeded on its own, so the chunks do not change any result.
+    """
+    if threads == 1:
+        run(*args, 0, B)
+        return
+    size = max(1, -(-B // (4 * threads)))
+    chunks = [(lo, min(B, lo + size)) for lo in range(0, B, size)]
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        for f in [pool.submit(run, *args, lo, hi) for lo, hi in chunks]:
+            f.result()
+
+
 def _check_window(t_w: float, settle: float, loop: ClosedLoop) -> tuple[float, float]:
     t_w = check_finite_scalar("t_w", t_w)
     settle = check_finite_scalar("settle", settle)
@@ -173,6 +203,7 @@ def simulate_batch(
     trace: Sequence[int] = (),
     t_w: float = 1.0,
     settle: float = 1e-2,
+    threads: int | None = None,
 ) -> BatchResult:
     """Simulate B closed loops (eq. 5) of one robot model and one law in one compiled call.
 
@@ -209,6 +240,9 @@ def simulate_batch(
         End of the start-up window of the metrics, s (:data:`fosmc.metrics.T_W`).
     settle : float, default 1e-2
         Settling band of the error, rad (as :func:`fosmc.metrics.summary`).
+    threads : int, optional
+        Threads to spread the runs over; default one per available core (at
+        most B). A process of a pool would pass 1.
 
     Returns
     -------
@@ -234,6 +268,7 @@ def simulate_batch(
     for role in ("reference", "external"):
         _same(role, [getattr(lp.scenario, role) for lp in loops], f"scenario {role} function")
     t_w, settle = _check_window(t_w, settle, first)
+    threads = _threads(threads, B)
     slots = np.full(B, -1, dtype=np.int64)
     for j, b in enumerate(trace):
         if isinstance(b, (bool, np.bool_)) or not isinstance(b, (int, np.integer)) or not (
@@ -295,8 +330,9 @@ def simulate_batch(
     pk = loops[0].plant.kernel()
     run = batch_loop_for(pk.forward_dynamics(), cks[0].law, kernels[0][2], pk.mass_bias,
                          first.scenario.reference, first.scenario.external, layout)  # fmt: skip
-    run(bm, tpl.Timing(first.dt, first.ratio, n_steps), btpl.Windows(t_w, settle), bd, G, C, LC,
-        S, LS, AD, acc, tr, slots, ws, status, kdiv)  # fmt: skip
+    args = (bm, tpl.Timing(first.dt, first.ratio, n_steps), btpl.Windows(t_w, settle), bd, G, C,
+            LC, S, LS, AD, acc, tr, slots, ws, status, kdiv)  # fmt: skip
+    _spread(run, args, B, threads)
     traces = {}
     for j, b in enumerate(trace):
         if status[b] == tpl.OK:
