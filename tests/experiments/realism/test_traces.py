@@ -4,7 +4,8 @@ resumed study that equals an uninterrupted one, file for file."""
 import json
 import re
 import shutil
-import time
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -88,19 +89,38 @@ def _comparable(name: str, data: bytes) -> bytes:
     return data
 
 
+KILLED_IN_REPORT = """
+import os, signal, sys
+from fosmc.experiments.realism import report
+from fosmc.experiments.realism.study import RealismSettings, run_study
+
+real = report.write_report
+
+def killed(*args, **kwargs):
+    real(*args, **kwargs)
+    os.kill(os.getpid(), signal.SIGKILL)  # the report written in the staging folder, not swapped in
+
+report.write_report = killed
+st = RealismSettings.quick(conditions=("ideal", "encoder", "model_20"),
+                           entries=("case2/AFoFxNTSM/paper", "case2/ATDENTSM/paper"), horizon=1.5)
+run_study(sys.argv[1], st, scheduler="serial")
+"""
+
+
 @pytest.mark.slow
 def test_a_resumed_study_equals_an_uninterrupted_one_file_for_file(tmp_path):
-    """Every file is the same, but the date and the session's counts.
+    """Interrupted (Ctrl-C), resumed and killed in its report, resumed again: every file is
+    the same as an uninterrupted study's, but the date and the session's counts, and no
+    staging folder is left beside it.
 
     ``MANIFEST.json``'s date is when it was written; ``realism.json``, ``.md`` and
     ``.html`` say how many runs this session simulated and how many it found done
-    (4 of 8 after the interruption, 0 of 8 uninterrupted).
+    (8 of 8 after the kill, 0 of 8 uninterrupted).
     """
     st = RealismSettings.quick(conditions=("ideal", "encoder", "model_20"), entries=ENTRIES,
                                horizon=1.5)  # fmt: skip
     whole, resumed = tmp_path / "whole", tmp_path / "resumed"
     run_study(whole, st, scheduler="serial")
-    time.sleep(2.1)  # the other study later, as a resumed one is (a zip's clock ticks in 2 s)
 
     def interrupt(done, total):
         if done >= 4:
@@ -109,8 +129,14 @@ def test_a_resumed_study_equals_an_uninterrupted_one_file_for_file(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         run_study(resumed, st, scheduler="serial", progress=interrupt)
     assert len(list((resumed / "runs").glob("run-*.json"))) == 4
+    # resumed, every run made, then killed (SIGKILL) while it writes the report
+    proc = subprocess.run([sys.executable, "-c", KILLED_IN_REPORT, str(resumed)],
+                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert proc.returncode == -9, proc.stderr
+    assert any(p.name.startswith(".resumed.staging-") for p in tmp_path.iterdir())
     r = run_study(resumed, st, scheduler="serial")
-    assert r["counts"]["done_before"] == 4 and r["counts"]["executed"] == 4
+    assert r["counts"]["done_before"] == 8 and r["counts"]["executed"] == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["resumed", "whole"]  # nothing left
     a, b = tree(whole), tree(resumed)
     assert sorted(a) == sorted(b)
     assert sum(n.startswith("traces/") for n in a) >= 3  # the traced runs that did not diverge
