@@ -72,6 +72,10 @@ FAULTS = {
                                 "fronts.ATDENTSM[3].metrics.settling"),
     "a metric as a string": (2, _set((*M3, "chattering_steady"), "0.1"),
                              "fronts.ATDENTSM[3].metrics.chattering_steady"),
+    "a metric beyond float range": (2, _set((*M3, "rms_steady"), 10**400),
+                                    "fronts.ATDENTSM[3].metrics.rms_steady"),
+    "a gain beyond float range": (2, _set(("fronts", "ATDENTSM", 0, "params", "beta"), 10**400),
+                                  "fronts.ATDENTSM[0].params.beta"),
     "a boolean metric": (2, _set((*M3, "peak_tau_startup"), True),
                          "fronts.ATDENTSM[3].metrics.peak_tau_startup"),
     "a missing metric": (2, _delete((*M3, "rms_steady")), "fronts.ATDENTSM[3].metrics"),
@@ -188,6 +192,7 @@ def test_realism_refuses_bad_fair_data(tmp_path):
 # --- defence in depth: data that did not come through the loader ---------------------------
 
 BAD_VALUES = [-math.inf, math.nan, -1.0]
+BEYOND = [pytest.param(-(10**400), id="-10**400"), pytest.param(10**400, id="10**400")]
 
 
 def _spoiled_first_candidate(bad: float):
@@ -204,7 +209,7 @@ def _spoiled_first_candidate(bad: float):
     return spec, data, budget, first
 
 
-@pytest.mark.parametrize("bad", BAD_VALUES)
+@pytest.mark.parametrize("bad", [*BAD_VALUES, BEYOND[0]])
 def test_a_bad_metric_never_decides_a_verdict(bad):
     spec, data, budget, spoiled = _spoiled_first_candidate(bad)
     pick = claims.choose(data["fronts"]["ATDENTSM"], spec, budget)
@@ -216,7 +221,7 @@ def test_a_bad_metric_never_decides_a_verdict(bad):
     assert "ATDENTSM none" not in v.measured
 
 
-@pytest.mark.parametrize("bad", BAD_VALUES)
+@pytest.mark.parametrize("bad", [*BAD_VALUES, BEYOND[0]])
 def test_a_bad_objective_is_never_on_a_front_nor_within_a_budget(bad):
     _, data, budget, spoiled = _spoiled_first_candidate(bad)
     recs = data["fronts"]["ATDENTSM"]
@@ -234,7 +239,7 @@ def test_best_within_skips_a_bad_row(bad):
     assert verdicts.best_within(spoiled_budget, 0, np.array([1.0, 1.0]), (1, 2), 0.1) == 2.0
 
 
-@pytest.mark.parametrize("bad", [*BAD_VALUES, 0.0])
+@pytest.mark.parametrize("bad", [*BAD_VALUES, 0.0, *BEYOND])
 def test_nearest_to_skips_a_record_without_a_positive_finite_rms(bad):
     recs = copy.deepcopy(fair.load_fair(2)["nearest_paper_rms"]["ATDENTSM"])
     recs[0]["metrics"]["rms1_whole"] = bad

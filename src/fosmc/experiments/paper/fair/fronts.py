@@ -55,7 +55,10 @@ def usable(x: object) -> bool:
     """
     if isinstance(x, bool) or not isinstance(x, int | float | np.floating | np.integer):
         return False
-    return not math.isnan(x) and x >= 0
+    try:
+        return not math.isnan(x) and x >= 0
+    except OverflowError:  # an integer beyond the range of a float
+        return False
 
 
 def feasible(rec: dict) -> bool:

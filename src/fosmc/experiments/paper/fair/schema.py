@@ -42,6 +42,7 @@ string). The metrics of a diverged record are not read as numbers.
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Callable
 from typing import Any
 
@@ -75,7 +76,10 @@ def _fail(path: str, what: str, x: Any) -> _Invalid:
 
 
 def _is_number(x: Any) -> bool:
-    return isinstance(x, int | float) and not isinstance(x, bool)
+    """A JSON number that a float holds (not a boolean, not an integer beyond float range)."""
+    if isinstance(x, bool) or not isinstance(x, int | float):
+        return False
+    return isinstance(x, float) or abs(x) <= sys.float_info.max
 
 
 def _metric(x: Any, path: str, *, inf: bool = False) -> None:
