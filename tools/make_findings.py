@@ -648,7 +648,11 @@ A verdict here that rests on one such number is only as firm as that number.
 
 def readme_text(data: dict, date: str, readme: Path) -> str:
     """The README with the verdicts of the run between its markers."""
-    text = readme.read_text(encoding="utf-8")
+    try:
+        text = readme.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise sf.Refused(TOOL, f"{readme}: cannot read the README ({exc}); give --readme "
+                               "or --no-readme") from None  # fmt: skip
     if START not in text or END not in text:
         raise sf.Refused(TOOL, f"{readme}: no {START} ... {END} block for the headline table")
     head, rest = text.split(START, 1)
@@ -678,7 +682,10 @@ def main(argv: list[str] | None = None) -> int:
     sf.check_folder(args.out, "reproduce", NEEDS["reproduce"], TOOL)
     if args.realism is not None:
         sf.check_folder(args.realism, "realism", NEEDS["realism"], TOOL)
-    args.docs.mkdir(parents=True, exist_ok=True)
+    try:
+        args.docs.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise sf.Refused(TOOL, f"--docs {args.docs}: cannot make the folder ({exc})") from None
     pages = {}
     with sf.made_from(args.out, "reproduce", TOOL):
         pages[args.docs / "findings.md"] = findings_page(args.out, args.docs)

@@ -206,6 +206,19 @@ def test_make_findings_checks_the_realism_folder_before_it_writes_anything(tmp_p
     assert not docs.exists()
 
 
+def test_make_findings_refuses_a_docs_file_and_a_missing_readme(tmp_path, monkeypatch, capsys):
+    out = _reproduce_like(tmp_path / "out")
+    monkeypatch.setattr(MF, "findings_page", lambda out, docs: "the page")  # past the folder
+    (tmp_path / "docs-file").write_text("x", encoding="utf-8")
+    err = _refused(MF.main, [str(out), "--docs", str(tmp_path / "docs-file"), "--no-readme"],
+                   capsys)  # fmt: skip
+    assert err.startswith(f"make_findings: --docs {tmp_path / 'docs-file'}: cannot make"), err
+    docs, readme = tmp_path / "docs", tmp_path / "nowhere.md"
+    err = _refused(MF.main, [str(out), "--docs", str(docs), "--readme", str(readme)], capsys)
+    assert err.startswith(f"make_findings: {readme}: cannot read the README"), err
+    assert not (docs / "findings.md").exists()
+
+
 def test_the_realism_page_needs_the_realistic_condition(tmp_path, capsys):
     rz = tmp_path / "rz"
     rz.mkdir()
