@@ -46,7 +46,11 @@ from __future__ import annotations
 
 import argparse
 import codecs
+import contextlib
+import signal
 import sys
+import threading
+from collections.abc import Iterator
 
 from .. import __version__
 from . import cache, ros2, runs, studies
@@ -140,6 +144,33 @@ def _caused_by_interrupt(exc: BaseException) -> bool:
     return False
 
 
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[list[int]]:
+    """Treat SIGTERM (``kill PID``, a scheduler's stop) as a Ctrl-C while a command runs.
+
+    Yields a list that holds the signal's number once it came. Only in the main
+    thread, and only where SIGTERM has its default action (a caller's own
+    handler is left alone); the previous action is restored at the end. Worker
+    processes put SIGTERM back to its default (``runs.executors.worker_init``),
+    so that a pool can still be stopped by it.
+    """
+    got: list[int] = []
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:  # fmt: skip
+        yield got
+        return
+
+    def on_term(signum: int, frame: object) -> None:
+        got.append(signum)
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_term)
+    try:
+        yield got
+    finally:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def _interrupted(args: argparse.Namespace) -> int:
     """Say what a Ctrl-C left behind, for the command that was running; return 130."""
     if args.command == "reproduce":
@@ -161,16 +192,17 @@ def main(argv: list[str] | None = None) -> int:
         The arguments (default ``sys.argv[1:]``).
 
     Errors are one line on stderr with status 2 (1 for a partial ``cache
-    --clear``); Ctrl-C prints one line and gives 130; a closed stdout (``fosmc
-    simulate | head -1``) ends the command quietly with status 0.
+    --clear``); Ctrl-C prints one line and gives 130 (SIGTERM: the same stop,
+    143); a closed stdout (``fosmc simulate | head -1``) ends the command
+    quietly with status 0.
 
     Returns
     -------
     int
         The exit status: 0 on success, 2 for an error (1 for a partial ``cache --clear``), 130
-        after Ctrl-C.
+        after Ctrl-C, 143 after SIGTERM (the same clean stop as Ctrl-C: one line, no
+        half-written output, the workers stopped).
     """
-    import os
     import warnings
 
     _printable()
@@ -196,18 +228,28 @@ def main(argv: list[str] | None = None) -> int:
         print(f"fosmc: warning: {message}", file=file or sys.stderr, flush=True)
 
     warnings.showwarning = one_line
+    with _sigterm_as_interrupt() as term:
+        try:
+            return _run(args)
+        except KeyboardInterrupt:  # Ctrl-C, or SIGTERM: the same clean stop
+            status = _interrupted(args)
+            return 128 + term[0] if term else status  # 143 after SIGTERM
+
+
+def _run(args: argparse.Namespace) -> int:
+    """Run the parsed command; an error is one line (see :func:`main`)."""
+    import os
+
     try:
         status = int(args.func(args))
         sys.stdout.flush()  # here, so that a closed pipe is caught below and not at exit
         return status
-    except KeyboardInterrupt:
-        return _interrupted(args)
     except SystemError as exc:
         # A Ctrl-C that lands while numba unpickles a compiled function's constants comes
         # back as "SystemError: ... returned a result with an exception set", caused by the
         # KeyboardInterrupt (seen in CI): it is an interrupt, not an error of fosmc.
         if _caused_by_interrupt(exc):
-            return _interrupted(args)
+            raise KeyboardInterrupt from None
         raise
     except BrokenPipeError:  # the reader went away: stop quietly, and let exit not flush again
         devnull = os.open(os.devnull, os.O_WRONLY)

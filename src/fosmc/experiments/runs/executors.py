@@ -88,8 +88,9 @@ def worker_init(parent: int, start: str | None = None) -> None:
         The parent's start time (:func:`proc_start`); default read now.
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a forked worker has the CLI's handler
     if hasattr(signal, "pthread_sigmask"):
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     if sys.platform.startswith("linux"):
         with contextlib.suppress(Exception):
             import ctypes
@@ -119,12 +120,16 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
 
 @contextlib.contextmanager
 def sigint_blocked() -> Iterator[None]:
-    """Hold Ctrl-C back while worker processes are forked (they inherit the mask)."""
+    """Hold Ctrl-C (and SIGTERM) back while worker processes are forked (they inherit the mask).
+
+    A worker unblocks both once it has set them up (:func:`worker_init`); this
+    process gets a held signal when the block ends.
+    """
     if not hasattr(signal, "pthread_sigmask") or threading.current_thread() is not \
             threading.main_thread():  # fmt: skip
         yield
         return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
     try:
         yield
     finally:
