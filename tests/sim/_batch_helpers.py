@@ -45,6 +45,7 @@ def assert_same_run(batch, b, res, t_w, *, trace=False, traj_rtol=TRAJ_RTOL,
     assert batch.status[b] == 0, f"run {b} diverged: {batch.error(b)}"
     assert close(res.q[-1], batch.q[b], traj_rtol)
     assert close(res.qd[-1], batch.qd[b], traj_rtol)
+    assert batch.settings(b) == res.settings
     want, got = metrics.summary(res, t_w), batch.summary(b)
     assert want.keys() == got.keys()
     for k, v in want.items():

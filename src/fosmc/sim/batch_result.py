@@ -59,8 +59,8 @@ class BatchResult:
         (|τ_i| >= τ_max,i (1 - 1e-9)), then that of any joint.
     traces : dict of int to SimulationResult
         The full result of each run that asked for it and did not diverge.
-    settings : list of dict
-        Each run's settings, as :attr:`SimulationResult.settings`.
+    loops : list of ClosedLoop
+        Each run's checked settings (:meth:`settings` gives them as plain data).
     """
 
     status: np.ndarray
@@ -79,7 +79,7 @@ class BatchResult:
     settling: np.ndarray
     saturated: np.ndarray
     traces: dict[int, SimulationResult]
-    settings: list[dict]
+    loops: list = dataclasses.field(repr=False)
 
     def __len__(self) -> int:
         """The number of runs B."""
@@ -94,6 +94,21 @@ class BatchResult:
     def time(self) -> np.ndarray:
         """The time of each run's last step, s (its divergence time if it diverged), (B,)."""
         return self.step * self.dt
+
+    def settings(self, b: int) -> dict:
+        """Run ``b``'s settings, as :attr:`SimulationResult.settings` of its single run.
+
+        Parameters
+        ----------
+        b : int
+            The run.
+
+        Returns
+        -------
+        dict
+        """
+        loop = self.loops[b]
+        return loop.settings(type(loop.plant).__name__)
 
     def reason(self, b: int) -> str | None:
         """Why run ``b`` diverged, or None if it did not.

@@ -1,0 +1,175 @@
+"""The batch engine against fosmc.simulate: run-steps per second per core, memory, SIMD.
+
+Run:  python benchmarks/bench_batch.py [--quick] [--horizon H] [--B 64] [--repeat 3] [--cold]
+
+Case 2 with AFoFxNTSM on the AKB PUMA, dt = control_dt = 1e-4 (the run of
+``bench_closed_loop.py``), over ``--horizon`` seconds (default 2 s; 20 s is
+the study's run, ten times longer for the same ratio). In one process,
+alternating, ``--repeat`` times:
+
+- ``fosmc.simulate`` of one run (its full trace, as today);
+- ``fosmc.simulate_batch`` of B runs (gains δ4 spread over the batch, metrics
+  only) on one thread: run-steps per second per core, and its ratio to the
+  single run's; then on every core, for the aggregate.
+
+Then the memory of a B = 1024 metrics-only batch (tracemalloc's peak over the
+call, which counts NumPy's arrays; it does not grow with the horizon), whether
+LLVM vectorised the batch loop (packed AVX instructions in ``run_one``'s
+assembly, against the single-run loop's), (``--asm``), and with ``--cold`` the compile
+time of each loop in a fresh process with an empty loop cache.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+
+import numpy as np
+
+import fosmc
+from fosmc import control, robots, scenarios
+from fosmc.sim import cache
+from fosmc.sim._batch_bind import BatchLayout, batch_loop_for
+
+ROBOT = robots.Puma560()
+CTRL = control.AFoFxNTSM.paper()
+DT = 1e-4
+
+COLD = """
+import time
+t0 = time.perf_counter()
+import fosmc
+from fosmc import control, robots, scenarios
+c, r, sc = control.AFoFxNTSM.paper(), robots.Puma560(), scenarios.paper_case(2, 0.01)
+t1 = time.perf_counter()
+fosmc.simulate(r, c, sc, dt=1e-4, control_dt=1e-4)
+t2 = time.perf_counter()
+fosmc.simulate_batch(r, c, sc, dt=1e-4, control_dt=1e-4, t_w=0.005)
+print(t2 - t1, time.perf_counter() - t2)
+"""
+
+
+def controllers(B: int) -> list:
+    """B AFoFxNTSM controllers, δ4 spread over [40, 60]."""
+    return [CTRL.replace(delta4=float(d)) for d in np.linspace(40.0, 60.0, B)]
+
+
+def timed(f) -> float:
+    t = time.perf_counter()
+    f()
+    return time.perf_counter() - t
+
+
+def speed(B: int, horizon: float, repeat: int) -> None:
+    sc = scenarios.paper_case(2, horizon)
+    steps = round(horizon / DT)
+    ctrls = controllers(B)
+    threads = len(os.sched_getaffinity(0))
+
+    def single():
+        fosmc.simulate(ROBOT, CTRL, sc, dt=DT, control_dt=DT)
+
+    def batch(k: int):
+        return lambda: fosmc.simulate_batch(ROBOT, ctrls, sc, dt=DT, control_dt=DT,
+                                            t_w=min(1.0, horizon / 2), threads=k)  # fmt: skip
+
+    single(), batch(1)()  # compile or load both
+    print(f"Case 2, AFoFxNTSM, AKB PUMA, {horizon:g} s at dt = control_dt = 1e-4 "
+          f"({steps} steps a run), B = {B}")  # fmt: skip
+    print("| repeat | simulate (s/run) | batch, 1 thread (s/run) | per-core ratio | "
+          f"batch, {threads} threads (s/run) |")  # fmt: skip
+    print("|---|---|---|---|---|")
+    ratios = []
+    for r in range(repeat):
+        t1 = timed(single)
+        tb = timed(batch(1)) / B
+        tt = timed(batch(threads)) / B
+        ratios.append(t1 / tb)
+        print(f"| {r + 1} | {t1:.4f} | {tb:.4f} | {t1 / tb:.2f} | {tt:.4f} |")
+    print(f"per-core run-steps/s: simulate {steps / t1:.3g}, batch {steps / tb:.3g}; "
+          f"ratio median {np.median(ratios):.2f} (target >= 3)")  # fmt: skip
+
+
+def memory(B: int) -> None:
+    sc = scenarios.paper_case(2, 0.01)
+    ctrls = controllers(B)
+    fosmc.simulate_batch(ROBOT, ctrls[:2], sc, dt=DT, control_dt=DT, t_w=0.005)
+    tracemalloc.start()
+    fosmc.simulate_batch(ROBOT, ctrls, sc, dt=DT, control_dt=DT, t_w=0.005)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    print(f"B = {B} metrics only: peak {peak / 2**20:.1f} MiB allocated over the call "
+          f"({peak / B / 1024:.1f} KiB a run; target <= 1 GiB)")  # fmt: skip
+
+
+def _packed(asm: str) -> dict[str, int]:
+    lines = [ln for ln in asm.splitlines() if ln.startswith("\t") and not ln.startswith("\t.")]
+    ymm = sum(1 for ln in lines if "%ymm" in ln)
+    packed = sum(1 for ln in lines if re.search(r"\tv\w+pd\s", ln) and "%ymm" in ln)
+    return {"instructions": len(lines), "ymm": ymm, "packed double (ymm)": packed}
+
+
+def vectorised() -> None:
+    """Packed AVX instructions in the compiled batch run and in the single-run loop.
+
+    Run in a process with the loop cache off (numba does not inspect cached code).
+    """
+    sc = scenarios.paper_case(2, 0.01)
+    fosmc.simulate(ROBOT, CTRL, sc, dt=DT, control_dt=DT)
+    fosmc.simulate_batch(ROBOT, CTRL, sc, dt=DT, control_dt=DT, t_w=0.005)
+    pk, ck = ROBOT.kernel(), CTRL.lower(3, DT, 0.01)
+    kernels = (pk.forward_dynamics(), ck.law, pk.mass_bias, pk.mass_bias, sc.reference,
+               sc.external)  # fmt: skip
+    run = batch_loop_for(*kernels, BatchLayout(type(ck.gains), (1, 1, 1), (1, 1, 1)))
+    one = run.py_func.__globals__["run_one"]
+    for name, d in (("batch run_one", one), ("single-run run_loop", cache.loop_for(*kernels))):
+        sig = d.signatures[0]
+        asm, llvm = d.inspect_asm(sig), d.inspect_llvm(sig)
+        print(f"{name}: {_packed(asm)}, '<4 x double>' in its LLVM IR: "
+              f"{llvm.count('<4 x double>')}")  # fmt: skip
+
+
+def asm_in_child() -> None:
+    env = {**os.environ, "FOSMC_CACHE_DIR": "off"}
+    code = "import sys; sys.path.insert(0, %r); import bench_batch; bench_batch.vectorised()"
+    out = subprocess.run([sys.executable, "-c", code % os.path.dirname(__file__)], env=env,
+                         capture_output=True, text=True, check=True).stdout  # fmt: skip
+    print(out.rstrip())
+
+
+def cold() -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        env = {**os.environ, "FOSMC_CACHE_DIR": tmp}
+        out = subprocess.run([sys.executable, "-c", COLD], env=env, capture_output=True,
+                             text=True, check=True).stdout.split()  # fmt: skip
+    print(f"cold compile (empty loop cache): simulate's loop {float(out[0]):.1f} s, "
+          f"the batch loop {float(out[1]):.1f} s")  # fmt: skip
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="0.2 s horizon, B = 16, 1 repeat")
+    p.add_argument("--horizon", type=float, default=2.0)
+    p.add_argument("--B", type=int, default=64)
+    p.add_argument("--repeat", type=int, default=3)
+    p.add_argument("--cold", action="store_true", help="also time the compiles, cold")
+    p.add_argument("--asm", action="store_true", help="also count packed AVX instructions")
+    a = p.parse_args()
+    if a.quick:
+        a.horizon, a.B, a.repeat = 0.2, 16, 1
+    speed(a.B, a.horizon, a.repeat)
+    memory(64 if a.quick else 1024)
+    if a.asm:
+        asm_in_child()
+    if a.cold:
+        cold()
+
+
+if __name__ == "__main__":
+    main()
