@@ -24,10 +24,15 @@ def single(robot, ctrl, scenario, *, dt=1e-4, control_dt=1e-3, nominal=None, dri
 
 
 def close(a, b, rtol):
-    """Whether arrays a, b agree to ``rtol`` of the larger |a| (exactly where a is 0)."""
+    """Whether arrays a, b agree to ``rtol`` of the largest finite |a|; non-finite ones alike."""
     a, b = np.asarray(a, float), np.asarray(b, float)
-    scale = max(float(np.max(np.abs(a), initial=0.0)), 1e-300)
-    return a.shape == b.shape and bool(np.all(np.abs(a - b) <= rtol * scale))
+    if a.shape != b.shape:
+        return False
+    fa, fb = np.isfinite(a), np.isfinite(b)
+    if not (np.array_equal(fa, fb) and np.array_equal(a[~fa], b[~fb], equal_nan=True)):
+        return False
+    scale = max(float(np.max(np.abs(a[fa]), initial=0.0)), 1e-300)
+    return bool(np.all(np.abs(a[fa] - b[fb]) <= rtol * scale))
 
 
 def assert_same_run(batch, b, res, t_w, *, trace=False, traj_rtol=TRAJ_RTOL,

@@ -71,15 +71,17 @@ def test_gains_plants_scenarios_and_nominal_models_vary_per_run():
 
 
 def test_a_diverging_member_stops_with_its_state_and_the_rest_go_on():
-    bounds = [Bounds(), Bounds(q=0.15), Bounds(tau=50.0), Bounds()]
-    ctrls = [CTRL, CTRL, CTRL, CTRL.replace(delta5=60.0)]
+    unbounded = Bounds(q=np.inf, tau=np.inf)
+    bounds = [Bounds(), Bounds(q=0.15), Bounds(tau=50.0), Bounds(), unbounded]
+    ctrls = [CTRL, CTRL, CTRL, CTRL.replace(delta5=60.0), CTRL.replace(delta4=1e5, delta5=1e5)]
     batch = simulate_batch(ROBOT, ctrls, SC, bounds=bounds, trace=[1, 3], t_w=T_W)
-    assert list(batch.diverged) == [False, True, True, False]
+    assert list(batch.diverged) == [False, True, True, False, True]
     assert batch.reason(1) == "tracking error beyond q_bound"
     assert batch.reason(2) == "torque beyond tau_bound"
+    assert batch.reason(4) == "non-finite state or torque"
     assert 1 not in batch.traces and 3 in batch.traces
     assert batch.time[1] < H and batch.time[2] < H and batch.time[0] == pytest.approx(H)
-    for b in range(4):
+    for b in range(5):
         assert_same_run(batch, b, single(ROBOT, ctrls[b], SC, bounds=bounds[b]), T_W,
                         trace=b == 3)  # fmt: skip
 
