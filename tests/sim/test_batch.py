@@ -54,6 +54,9 @@ def test_time_in_saturation_equals_the_realism_rule():
     np.testing.assert_array_equal(batch.saturated[0], want)
     assert batch.saturation(0)["saturated_seconds"] == want[-1] * res.time[-1]
     np.testing.assert_array_equal(batch.saturated[1], np.zeros(4))
+    row = batch.row(0)
+    assert row["status"] == "ok" and row["saturated_any"] == want[-1]
+    assert row["rms_steady"] == batch.summary(0)["rms_steady"]
 
 
 def test_gains_plants_scenarios_and_nominal_models_vary_per_run():

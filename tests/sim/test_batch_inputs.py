@@ -99,3 +99,11 @@ def test_wrong_types():
         _batch(bounds=[1.0, Bounds()])
     with pytest.raises(TypeError, match=r"robot must be a fosmc.robots.Manipulator"):
         _batch(robot="puma")
+
+
+def test_traces_beyond_the_memory_limit(monkeypatch):
+    import fosmc.sim.batch as batch_module
+
+    monkeypatch.setattr(batch_module, "memory_limit", lambda: (10**5, "a test's limit"))
+    with pytest.raises(ValueError, match=r"trace fewer runs or split the batch"):
+        _batch(trace=[0, 1])

@@ -41,6 +41,7 @@ from ._batch_bind import BatchLayout, batch_loop_for
 from .batch_result import BatchResult, finish
 from .closed_loop import Bounds, ClosedLoop, Drive, check_periods, closed_loop
 from .engine import _check_params
+from .memory import format_bytes, memory_limit
 from .result import SimulationResult
 
 __all__ = ["simulate_batch"]
@@ -175,6 +176,19 @@ def _spread(run, args: tuple, B: int, threads: int) -> None:
             f.result()
 
 
+def _check_memory(B: int, n: int, n_steps: int, traced: int, loops: list) -> None:
+    """Refuse a batch whose traces and per-run arrays would exceed :func:`memory_limit`."""
+    trace = traced * (n_steps + 1) * (5 * n + 1 + 3) * 8  # T, q, q̇, q_d, τ, s, ~3 estimates
+    per_run = (18 * n + 17 * n + 3 * n * n + 64) * 8  # workspace and accumulators
+    need = trace + B * per_run
+    limit, source = memory_limit()
+    if need > limit:
+        raise ValueError(f"a batch of {B} runs with {traced} traces of {n_steps} steps needs "
+                         f"about {format_bytes(need)}, more than the {format_bytes(limit)} "
+                         f"it may take ({source}); trace fewer runs or split the "
+                         "batch")  # fmt: skip
+
+
 def _check_window(t_w: float, settle: float, loop: ClosedLoop) -> tuple[float, float]:
     t_w = check_finite_scalar("t_w", t_w)
     settle = check_finite_scalar("settle", settle)
@@ -269,6 +283,7 @@ def simulate_batch(
         _same(role, [getattr(lp.scenario, role) for lp in loops], f"scenario {role} function")
     t_w, settle = _check_window(t_w, settle, first)
     threads = _threads(threads, B)
+    _check_memory(B, n, n_steps, len(trace), loops)
     slots = np.full(B, -1, dtype=np.int64)
     for j, b in enumerate(trace):
         if isinstance(b, (bool, np.bool_)) or not isinstance(b, (int, np.integer)) or not (

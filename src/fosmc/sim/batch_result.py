@@ -174,6 +174,24 @@ class BatchResult:
         out["settling"] = float(np.max(self.settling[b]))
         return out
 
+    def row(self, b: int) -> dict[str, object]:
+        """Run ``b`` as one row of a study: its status, metrics and time in saturation.
+
+        Parameters
+        ----------
+        b : int
+            The run.
+
+        Returns
+        -------
+        dict
+            ``status`` ("ok" or the divergence's reason), ``time`` (its last
+            step, s), then :meth:`summary` and :meth:`saturation`.
+        """
+        status = "ok" if self.status[b] == OK else self.reason(b)
+        return {"status": status, "time": float(self.time[b]), **self.summary(b),
+                **self.saturation(b)}  # fmt: skip
+
     def saturation(self, b: int) -> dict[str, object]:
         """Run ``b``'s time in saturation, as the realism study reports it.
 
