@@ -1,6 +1,6 @@
 """The C anchor: fosmc's Case 2 loop against a hand-written C loop of the same run.
 
-Run:  python benchmarks/bench_c_anchor.py [--quick] [--rounds R] [--repeat N]
+Run:  python benchmarks/bench_c_anchor.py [--quick] [--rounds R] [--repeat N] [--batch B]
 
 ``c_anchor/anchor.c`` is the whole closed loop in plain C: the AKB PUMA 560 (its
 Coriolis terms derived by hand from M, not fosmc's generated ones), the
@@ -23,12 +23,18 @@ The script builds it with the system C compiler (``cc -O3 -march=native
 
 Each is checked against ``fosmc.simulate`` of the same run (see :func:`compare`
 for the bound and why), then timed with fosmc's loop in alternating rounds,
-best of ``--repeat`` per round: the ratio fosmc / C is the figure. The C time
-includes allocating the output arrays, as ``fosmc.simulate``'s does; neither
-includes compiling. A batched fosmc loop (``fosmc.simulate_batch``) is timed in
-the same rounds when it exists (run-steps per second per core); it is skipped
-with a message when it does not. With no C compiler the script says so and
-exits 0.
+best of ``--repeat`` per round: the ratio fosmc / C is the figure. Both the
+wall time and the CPU time of this process are taken; the ratio of CPU times
+is the steadier one on a shared machine (a process waiting for a core does
+not count; /proc/self/schedstat showed fosmc's 20 s run waiting 0.05-0.1 s
+for a core, in a 0.23-0.33 s wall time, under a load of 3 on 2 cores). The C
+time includes allocating the output arrays, as ``fosmc.simulate``'s does;
+neither includes compiling. A batched fosmc loop (``fosmc.simulate_batch``,
+or ``fosmc.sim.batch.simulate_batch`` while it is not exported) is timed in
+the same rounds when it exists, B copies of the run a call (``--batch``,
+default 64): run-steps per CPU-second, and per core of wall time; it is
+skipped with a message when it does not. With no C compiler the script says
+so and exits 0; it exits 1 if a C build is outside the bound.
 """
 
 from __future__ import annotations
@@ -354,16 +360,21 @@ def _threads() -> int:
     return max(1, int(numba.get_num_threads()))
 
 
-def timed(f) -> float:
-    """Seconds of one call of ``f``.
+def timed(f) -> tuple[float, float]:
+    """Wall and CPU seconds of one call of ``f`` (CPU: every thread of this process).
+
+    On the shared machine the CPU time is the steadier figure (time another
+    process takes is not counted), and for a threaded batch it is the
+    core-seconds the batch used.
 
     Returns
     -------
-    float
+    tuple of float
+        (wall, CPU) seconds.
     """
-    t0 = time.perf_counter()
+    w0, c0 = time.perf_counter(), time.process_time()
     f()
-    return time.perf_counter() - t0
+    return time.perf_counter() - w0, time.process_time() - c0
 
 
 def main() -> int:
@@ -420,26 +431,43 @@ def main() -> int:
         batch, why = _batch_hook(horizon, dt, control_dt, args.batch)
         if batch is not None:
             fns[f"fosmc.simulate_batch, B = {args.batch}"] = batch
-        times: dict[str, list[float]] = {k: [] for k in fns}
+        # runs per call, and the cores a call may use (numba's threads for a batch)
+        n_runs = {k: (args.batch if k.startswith("fosmc.simulate_batch") else 1) for k in fns}
+        cores = {k: (_threads() if k.startswith("fosmc.simulate_batch") else 1) for k in fns}
+        wall: dict[str, list[float]] = {k: [] for k in fns}
+        cpu: dict[str, list[float]] = {k: [] for k in fns}
         for _ in range(rounds):
             for name, f in fns.items():
-                times[name].append(min(timed(f) for _ in range(repeat)))
-    # runs per call, and the cores a call may use (numba's threads for a batch)
-    n_runs = {k: (args.batch if k.startswith("fosmc.simulate_batch") else 1) for k in fns}
-    cores = {k: (_threads() if k.startswith("fosmc.simulate_batch") else 1) for k in fns}
+                ts = [timed(f) for _ in range(repeat if n_runs[name] == 1 else 1)]
+                wall[name].append(min(t[0] for t in ts))
+                cpu[name].append(min(t[1] for t in ts))
+        short = x._replace(n_steps=10)
+        fixed = {"fosmc.simulate": lambda: run_fosmc(10 * dt, dt, control_dt),
+                 "C, numba": lambda: run_c(libs["numba"], short)}  # fmt: skip
+        fixed = {k: min(timed(f)[0] for _ in range(20)) for k, f in fixed.items()}
     print(
-        f"\nTimes: best of {repeat} per round, {rounds} alternating rounds; the C "
-        "includes allocating its outputs, neither compiling.\n"
+        f"\nTimes: best of {repeat} per round (a batch: 1), {rounds} alternating rounds; the "
+        "C includes allocating its outputs, neither includes compiling. Ratios are per "
+        "run-step: of CPU time, and of wall time per core.\n"
     )
-    print("| loop | best (s) | median of rounds (s) | worst / best round | run-steps/s per core "
-          "| fosmc.simulate / this, per run-step and core |")  # fmt: skip
-    print("|---|---|---|---|---|---|")
-    ref = min(times["fosmc.simulate"])
-    for name, ts in times.items():
-        best, med = min(ts), float(np.median(ts))
-        rate = n_runs[name] * x.n_steps / best / cores[name]
-        print(f"| {name} | {best:.4f} | {med:.4f} | {max(ts) / best:.2f}x | {rate:.3g} "
-              f"| {ref * n_runs[name] / cores[name] / best:.2f} |")  # fmt: skip
+    print("| loop | runs a call | best wall (s) | median wall (s) | worst / best round "
+          "| best CPU (s) | run-steps per CPU-second | fosmc.simulate / this, CPU "
+          "| fosmc.simulate / this, wall per core |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|")
+    ref_w, ref_c = min(wall["fosmc.simulate"]), min(cpu["fosmc.simulate"])
+    for name in fns:
+        bw, bc, per = min(wall[name]), min(cpu[name]), n_runs[name] * x.n_steps
+        print(f"| {name} | {n_runs[name]} | {bw:.4f} | {float(np.median(wall[name])):.4f} "
+              f"| {max(wall[name]) / bw:.2f} | {bc:.4f} | {per / bc:.3g} "
+              f"| {ref_c * n_runs[name] / bc:.2f} "
+              f"| {ref_w * n_runs[name] / (bw * cores[name]):.2f} |")  # fmt: skip
+    per_round = {k: np.array(cpu["fosmc.simulate"]) * n_runs[k] / np.array(cpu[k]) for k in fns}
+    spread = ", ".join(f"{k} {r.min():.2f}-{r.max():.2f}" for k, r in per_round.items()
+                       if k != "fosmc.simulate")  # fmt: skip
+    print(f"\nfosmc.simulate / this, CPU, round by round (lowest-highest): {spread}.")
+    ms = {k: 1e3 * v for k, v in fixed.items()}
+    print(f"\nCost of a call outside the loop (a 10-step run, best of 20): fosmc.simulate "
+          f"{ms['fosmc.simulate']:.2f} ms, C {ms['C, numba']:.3f} ms.")  # fmt: skip
     if batch is None:
         print(f"\nbatched loop: skipped ({why})")
     return status
