@@ -13,7 +13,17 @@ import pytest
 from fosmc.experiments.sweep.tables import read_rows
 from fosmc.experiments.sweep.toml_file import load_sweep
 
-from ._util import SMALL_SWEEP, alive, descendants, finish, load_factor, n_runs, start, wait_for
+from ._util import (
+    SLOW,
+    SMALL_SWEEP,
+    alive,
+    descendants,
+    finish,
+    load_factor,
+    n_runs,
+    start,
+    wait_for,
+)
 from ._util import write as write_file
 
 TERM = 128 + signal.SIGTERM
@@ -60,3 +70,18 @@ def test_sigterm_of_reproduce_leaves_nothing_and_no_worker(tmp_path):
     assert took < 3.0, took
     assert wait_for(lambda: not any(alive(k) for k in kids), 5)
     assert [p.name for p in tmp_path.iterdir()] == ["r"] and not any(out.iterdir())
+
+
+@pytest.mark.slow  # 15 s each; in .ci/run's hog step
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_the_fair_search_in_this_process_stops_in_one_line(tmp_path, sig):
+    """`tune --fair --workers 1` runs Optuna here: no traceback of the trial it cut short."""
+    out = tmp_path / "fair"
+    proc = start("tune", "--fair", "--trials", "50", "--case", "2", "--workers", "1",
+                 "--quiet", "--out", str(out))  # fmt: skip
+    time.sleep(12.0 * SLOW)  # past the compiles, into the trials (about 0.2 s each)
+    assert proc.poll() is None, "finished before the signal"
+    proc.send_signal(sig)
+    _, err = finish(proc, 60)
+    assert proc.returncode == 128 + sig, err
+    assert err == "interrupted; the finished studies are kept: run the same command to resume\n"

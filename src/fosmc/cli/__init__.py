@@ -177,6 +177,8 @@ def _interrupted(args: argparse.Namespace) -> int:
         msg = "interrupted; the output folder was left as it was (nothing half-written)"
     elif args.command in ("sweep", "realism") or (args.command == "tune" and not args.fair):
         msg = "interrupted; run the same command to resume"
+    elif args.command == "tune":  # --fair: each finished study is a run file
+        msg = "interrupted; the finished studies are kept: run the same command to resume"
     else:
         msg = "interrupted"
     print(msg, file=sys.stderr, flush=True)

@@ -10,7 +10,9 @@ are shared with ``fosmc tune``'s workers.
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
+import re
 import signal
 import sys
 import threading
@@ -25,6 +27,7 @@ __all__ = [
     "cleanup_shielded",
     "map_tasks",
     "proc_start",
+    "quiet_interrupted_trials",
     "sigint_blocked",
     "sigint_ignored",
     "stop_processes",
@@ -188,6 +191,43 @@ def stop_processes(procs: Iterable) -> None:
             if p.is_alive():
                 p.kill()
                 p.join(1.0)
+
+
+class _NoInterruptedTrials(logging.Filter):
+    """Drops Optuna's report of a trial that a Ctrl-C cut short (its traceback, its value).
+
+    The command says in one line that it was interrupted; Optuna's warning would
+    add the traceback of the KeyboardInterrupt inside the objective.
+    """
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.cut: set[str] = set()
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        exc = record.exc_info[1] if record.exc_info else None
+        number = re.match(r"Trial (\d+) failed", record.getMessage())
+        if number is None:
+            return True
+        if isinstance(exc, KeyboardInterrupt):
+            self.cut.add(number.group(1))
+            return False
+        return number.group(1) not in self.cut
+
+
+_TRIAL_FILTER = _NoInterruptedTrials()
+
+
+def quiet_interrupted_trials() -> None:
+    """Have Optuna say nothing of a trial cut short by Ctrl-C (idempotent).
+
+    Optuna logs a failed trial from ``optuna.study._optimize``, with the
+    traceback of the exception; for a KeyboardInterrupt that is noise beside the
+    command's own line. Other failures are still reported.
+    """
+    log = logging.getLogger("optuna.study._optimize")
+    if _TRIAL_FILTER not in log.filters:
+        log.addFilter(_TRIAL_FILTER)
 
 
 # --- the executors ----------------------------------------------------------------------------

@@ -16,6 +16,7 @@ from typing import Any
 from .... import control, metrics, robots, scenarios
 from ....sim import SimulationDiverged
 from ....simulation import simulate
+from ...runs.executors import quiet_interrupted_trials
 from .fronts import _objectives
 from .space import PROPOSED, SPACES, build_controller, paper_params
 
@@ -156,6 +157,7 @@ def run_study(
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    quiet_interrupted_trials()
     total = 2 * settings.trials if n_trials is None else int(n_trials)
     seed = settings.seed + 100 * case + list(SPACES).index(name)
     sampler = optuna.samplers.NSGAIISampler(population_size=settings.population, seed=seed)
