@@ -1,0 +1,59 @@
+"""Every registered controller: each run of a batch equals fosmc.simulate of its settings.
+
+Slow: each controller compiles a batch loop of its own (10-40 s cold on 2 shared
+cores). Measured over 2 s of Case 2 (control_dt = 1e-3): the trajectories are
+bitwise those of fosmc.simulate for every law but AFoFxNTSM's (2.4e-16 of the
+torque's scale: the law is compiled in another function), the metrics agree
+to <= 5.2e-14 relative (NumPy sums pairwise where the batch sums in time
+order); the bound tested is 1e-9 (tests/sim/_batch_helpers.py).
+"""
+
+import dataclasses
+
+import pytest
+
+from fosmc import Bounds, Drive, control, robots, scenarios
+from fosmc.sim import Sensor
+from fosmc.sim.batch import simulate_batch
+
+from ._batch_helpers import assert_same_run, single
+
+ROBOT = robots.Puma560()
+H, T_W = 0.4, 0.2
+SC = scenarios.paper_case(2, H)
+
+
+def _variant(ctrl):
+    """The controller with its first open-ended positive gain raised by 20 %."""
+    for f in dataclasses.fields(ctrl):
+        lo, hi, *_ = ctrl.RANGES.get(f.name, (None, 1, 0, 0))
+        if lo == 0.0 and hi is None and getattr(ctrl, f.name) > 0:
+            return ctrl.replace(**{f.name: getattr(ctrl, f.name) * 1.2})
+    return ctrl
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", control.available())
+def test_every_controller_equals_simulate(name):
+    c = control.get(name).paper()
+    ctrls = [c, _variant(c), c, c, c]
+    drives = [Drive(), Drive(), Drive(noise=(1e-4, 1e-3), seed=4),
+              Drive(tau_max=(60.0, 90.0, 40.0), delay=1,
+                    sensor=Sensor(1e-5, "difference", 200.0)), Drive()]  # fmt: skip
+    bounds = [Bounds()] * 4 + [Bounds(q=0.1)]  # the last one diverges
+    batch = simulate_batch(ROBOT, ctrls, SC, drives=drives, bounds=bounds, trace=[0, 3],
+                           t_w=T_W)  # fmt: skip
+    assert batch.diverged[4]
+    for b in range(5):
+        res = single(ROBOT, ctrls[b], SC, drive=drives[b], bounds=bounds[b])
+        assert_same_run(batch, b, res, T_W, trace=b in (0, 3))
+
+
+@pytest.mark.slow
+def test_plant_step_equal_to_the_control_period():
+    c = control.AFoFxNTSM.paper()
+    ctrls = [c, c.replace(alpha=0.8), c.replace(delta4=30.0)]
+    batch = simulate_batch(ROBOT, ctrls, SC, dt=1e-4, control_dt=1e-4, t_w=T_W, trace=[2])
+    for b in range(3):
+        res = single(ROBOT, ctrls[b], SC, dt=1e-4, control_dt=1e-4)
+        assert_same_run(batch, b, res, T_W, trace=b == 2)
