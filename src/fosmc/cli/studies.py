@@ -68,6 +68,7 @@ def _log(msg: str) -> None:
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .._io import check_output_dir
     from ..experiments.runs import Executor
+    from ..experiments.runs.ownership import check_study_folder
     from ..experiments.sweep import load_sweep, read_rows, run_sweep, summarize
 
     if args.workers is not None and args.workers < 1:
@@ -77,6 +78,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                          "workers are its own")  # fmt: skip
     sw = load_sweep(args.config)
     out = args.out or f"fosmc-sweep-{Path(args.config).stem}"
+    check_study_folder(Path(out), "sweep", restart=args.restart)  # before it is made or written
     check_output_dir(out, "--out")
     bar = Progress("fosmc sweep", "run", args.quiet)
     progress, log = bar.update, _log
@@ -111,9 +113,11 @@ def _cmd_tune(args: argparse.Namespace) -> int:
     if args.config is None:
         raise ValueError("fosmc tune needs a CONFIG.toml, or --fair for the fair search")
     from ..experiments.runs import Executor
+    from ..experiments.runs.ownership import check_study_folder
     from ..experiments.tune import tune
 
     out = args.out or f"fosmc-tune-{Path(args.config).stem}"
+    check_study_folder(Path(out), "tune", restart=args.restart)  # before it is made or written
     check_output_dir(out, "--out")
     bar = Progress("fosmc tune", "trial", args.quiet)
     progress, log = bar.update, _log
@@ -132,11 +136,13 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
 def _cmd_tune_fair(args: argparse.Namespace) -> int:
     from ..experiments.paper.fair import FairSettings, tune_fair
+    from ..experiments.runs.ownership import check_study_folder
 
     if args.config is not None:
         raise ValueError("--fair takes no CONFIG.toml: the search is fixed")
     st = FairSettings() if args.trials is None else FairSettings(trials=args.trials)
     out = args.out or "fosmc-tune-fair"
+    check_study_folder(Path(out), "fair-search", restart=args.restart)  # before _writable
     _writable(out)
     t0 = time.perf_counter()
     remote = args.scheduler not in (None, "serial", "local")

@@ -19,6 +19,12 @@ must be
 Anything else is refused with the files that are not the command's, and
 there is no option to force it: the user moves their files or chooses
 another ``--out``. A symbolic link as the folder is refused, never followed.
+
+The resumable studies (``fosmc sweep``, ``fosmc tune``, ``fosmc tune --fair``)
+write beside other files and replace nothing whole, but
+:func:`check_study_folder` keeps them out of a link and out of another
+command's folder, and keeps ``--restart`` from deleting a record that is not
+theirs.
 """
 
 from __future__ import annotations
@@ -28,7 +34,15 @@ import re
 from collections.abc import Mapping
 from pathlib import Path
 
-__all__ = ["PRODUCER", "ForeignFolderError", "check_own_folder", "signature"]
+__all__ = [
+    "PRODUCER",
+    "RECORDS",
+    "ForeignFolderError",
+    "check_own_folder",
+    "check_study_folder",
+    "clear_study",
+    "signature",
+]
 
 PRODUCER = "fosmc"
 MANIFEST = "MANIFEST.json"
@@ -202,3 +216,130 @@ def check_own_folder(out: Path, command: str, *, record: str | None = None,
             foreign.append(f"{name}/")
     if foreign:
         raise _refuse(out, what, foreign)
+
+
+# the records of the resumable studies (``out/<kind>.json``), by the command that writes them
+RECORDS = {"sweep": "fosmc sweep", "tune": "fosmc tune", "fair-search": "fosmc tune --fair",
+           "realism-study": "fosmc realism"}  # fmt: skip
+_SIGNS = {"realism-study": "realism"}  # the record of a study that also signs a MANIFEST.json
+# the files a resumable study writes beside its record: one without the record is not its own
+_OUTPUTS = {"sweep": ("results.parquet", "results.csv"),
+            "tune": ("tune.db", "best_gains.toml", "trials.csv", "history.png")}  # fmt: skip
+
+
+def check_study_folder(out: Path, kind: str, *, restart: bool = False) -> None:
+    """Refuse a resumable study's output folder that is a link, or another command's.
+
+    A resumable study (``fosmc sweep``, ``fosmc tune``, ``fosmc tune --fair``)
+    writes its files into ``out`` beside any others, and never replaces it
+    whole; but it must not write into a folder through a symbolic link, nor
+    into another command's folder (a ``MANIFEST.json`` signed by another fosmc
+    command, or another study's record), nor over the files it writes (its
+    table, its database) when they are there without its record; and
+    ``restart`` must not delete a record that is not its own.
+
+    Parameters
+    ----------
+    out : Path
+        The output folder (it may be absent).
+    kind : str
+        The study's record, ``out/<kind>.json`` (a key of :data:`RECORDS`).
+    restart : bool
+        The folder is about to be cleared: its record, if any, must be a fosmc
+        record of ``kind``.
+
+    Raises
+    ------
+    ForeignFolderError
+        If ``out`` is a symbolic link, is another command's folder, holds the
+        study's files without its record, or (with ``restart``) holds a record
+        of ``kind`` that fosmc did not write.
+    """
+    what = RECORDS.get(kind, f"fosmc {kind}")
+    if out.is_symlink():
+        raise ForeignFolderError(f"output folder {str(out)!r} is a symbolic link; {what} does "
+                                 "not write through a link it did not make: give the real "
+                                 "folder")  # fmt: skip
+    if not out.is_dir():
+        return
+    manifest = out / MANIFEST
+    if manifest.exists() or manifest.is_symlink():
+        by, _ = _manifest_command(manifest)  # another program's manifest is left alone
+        if by is not None and by != _SIGNS.get(kind):
+            raise ForeignFolderError(f"output folder {str(out)!r} holds the output of fosmc {by} "
+                                     f"(its MANIFEST.json); {what} does not write into it: "
+                                     "choose another folder")  # fmt: skip
+    for other, name in RECORDS.items():
+        if other != kind and _record_kind(out / f"{other}.json") == other:
+            raise ForeignFolderError(f"output folder {str(out)!r} holds a study of {name} "
+                                     f"({other}.json); {what} does not write into it: choose "
+                                     "another folder")  # fmt: skip
+    record = out / f"{kind}.json"
+    runs = out / "runs"
+    if not (record.exists() or record.is_symlink() or any(runs.glob("run-*.json"))):
+        # (runs without a record: check_fingerprint's refusal; a planted link is replaced)
+        theirs = [n for n in _OUTPUTS.get(kind, ()) if (out / n).is_file()
+                  and not (out / n).is_symlink()]  # fmt: skip
+        if theirs:
+            raise ForeignFolderError(f"output folder {str(out)!r} holds {', '.join(theirs)} but no "
+                                     f"{kind}.json: not written by {what} (or by a fosmc older "
+                                     "than the record), so it would be overwritten; move it "
+                                     "away, or choose another --out")  # fmt: skip
+    if restart and (record.exists() or record.is_symlink()) and _record_kind(record) != kind:
+        raise ForeignFolderError(f"{record} is not a record of {what}: --restart deletes only "
+                                 f"files that {what} wrote; remove it yourself if it is yours "
+                                 "to remove, or choose another --out")  # fmt: skip
+
+
+def _is_run_file(p: Path) -> bool:
+    """Whether ``p`` is a run file of fosmc's layout (a regular file with its four keys)."""
+    if p.is_symlink() or not p.is_file():
+        return False
+    try:
+        body = json.loads(p.read_bytes())
+    except (OSError, ValueError):
+        return False
+    return isinstance(body, dict) and set(body) == {"format", "spec", "row", "sha256"}
+
+
+def clear_study(out: Path, kind: str | None = None) -> None:
+    """Remove a resumable study's runs, traces, table and record (``restart``), and nothing else.
+
+    The folder is checked first (:func:`check_study_folder`, with ``restart``):
+    a link, another command's folder, a realism study's, or a record of
+    ``kind`` that fosmc did not write is refused, and nothing is removed. Then
+    only files of fosmc's layout are removed: a ``runs/run-*.json`` that is
+    not a run file stays, and so does a table beside a record that is not a
+    sweep's.
+
+    Parameters
+    ----------
+    out : Path
+        The sweep's folder; other files in it are kept.
+    kind : str, optional
+        The study's record (``"sweep"``); default the one record of a
+        resumable study that the folder holds, if any.
+
+    Raises
+    ------
+    ForeignFolderError
+        If the folder may not be cleared (nothing is removed).
+    """
+    if (out / "realism-study.json").exists():  # a realism study clears its own folder
+        raise ForeignFolderError(f"output folder {str(out)!r} holds a study of fosmc realism "
+                                 "(realism-study.json); choose another folder")  # fmt: skip
+    if kind is None:
+        held = [k for k in RECORDS if (out / f"{k}.json").exists()]
+        kind = held[0] if len(held) == 1 else "sweep"
+    check_study_folder(out, kind, restart=True)
+    for p in (out / "runs").glob("run-*.json"):
+        if _is_run_file(p):
+            p.unlink(missing_ok=True)
+    for sub, pattern in (("runs", ".run-*"), ("traces", "run-*.npz"), ("traces", ".run-*")):
+        for p in (out / sub).glob(pattern):
+            if not p.is_dir():
+                p.unlink(missing_ok=True)
+    if kind == "sweep" and (out / "sweep.json").exists():  # the table is a sweep's
+        for name in ("results.parquet", "results.csv"):
+            (out / name).unlink(missing_ok=True)
+    (out / f"{kind}.json").unlink(missing_ok=True)

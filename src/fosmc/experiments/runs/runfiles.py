@@ -7,19 +7,13 @@
   (the fingerprint and the spec) and a checksum of both; a stray, truncated,
   edited or foreign file is named in a :class:`SweepWarning` and never counted.
 
-What the hashes protect against, and what not. The spec hash binds a file to
-one run of one study: a file copied from another study (another
-fingerprint), or renamed to another run's name, is refused. The checksum
-finds a file cut short, damaged, or edited by hand without recomputing it.
-Neither is a signature: both are computed from what the folder itself holds
-(the fingerprint is in its record), with no secret, so someone who edits a
-row and recomputes the checksum by :func:`run_file`'s rule makes a file that
-is counted. The run files are as trustworthy as the folder they are in: run
-a study received from someone you do not trust again from scratch
-(``--restart``). A checksum keyed with the fingerprint would not stop such
-an edit either (the fingerprint is in the folder); it would only change
-every run file's bytes, which the bit-identity comparison of sweeps reads,
-and refuse every study made so far: so the format stays as it is.
+What the hashes protect against: the spec hash (the fingerprint and the spec)
+refuses a file of another study or of another run, the checksum a file cut
+short, damaged or edited by hand. Neither is a signature: both come from what
+the folder holds, with no secret, so a row edited with its checksum
+recomputed by :func:`run_file`'s rule is counted. The run files are as
+trustworthy as their folder (``docs/architecture.md`` says why the format
+stays as it is).
 
 The caller holds the folder's lock (:func:`fosmc._io.folder_lock`).
 """
@@ -34,6 +28,7 @@ from pathlib import Path
 from typing import Any
 
 from ..._io import atomic_write_text
+from .ownership import check_study_folder, clear_study
 
 __all__ = [
     "RUN_FORMAT",
@@ -239,7 +234,11 @@ def check_fingerprint(out: Path, kind: str, config: dict, has_work: bool, what: 
     ConfigChangedError
         If the stored configuration differs (the message lists the keys), or
         results are there without a record.
+    ForeignFolderError
+        If ``out`` is a symbolic link or another command's folder
+        (:func:`~fosmc.experiments.runs.ownership.check_study_folder`).
     """
+    check_study_folder(out, kind)
     path = out / f"{kind}.json"
     fp = digest(config)
     if path.exists() or path.is_symlink():
@@ -369,20 +368,21 @@ def warn_problems(folder: Path, problems: list[tuple[Path, str]]) -> None:
     warnings.warn(msg, SweepWarning, stacklevel=3)
 
 
-def clear_folder(out: Path) -> None:
-    """Remove a folder's runs, traces, table and record (``restart``).
+def clear_folder(out: Path, kind: str | None = None) -> None:
+    """Remove a folder's runs, traces, table and record (``restart``), and nothing else.
+
+    See :func:`fosmc.experiments.runs.ownership.clear_study`: a link, another
+    command's folder or a record that fosmc did not write is refused first,
+    and only files of fosmc's layout are removed.
 
     Parameters
     ----------
     out : Path
         The sweep's folder; other files in it are kept.
+    kind : str, optional
+        The study's record (``"sweep"``); default the one the folder holds.
     """
-    for sub, pattern in (("runs", "run-*.json"), ("runs", ".run-*"), ("traces", "run-*.npz"),
-                         ("traces", ".run-*")):  # fmt: skip
-        for p in (out / sub).glob(pattern):
-            p.unlink(missing_ok=True)
-    for name in ("results.parquet", "results.csv", "sweep.json"):
-        (out / name).unlink(missing_ok=True)
+    clear_study(out, kind)
 
 
 def remove_temps(out: Path) -> None:

@@ -92,6 +92,7 @@ from ... import control, metrics
 from ..._io import atomic_save_path, folder_lock
 from ...sim import Bounds, Drive, SimulationDiverged
 from ...simulation import simulate
+from ..runs.ownership import check_study_folder
 from ..runs.runfiles import (
     check_fingerprint,
     clear_folder,
@@ -238,11 +239,12 @@ def run_sweep(
     executor = Executor() if executor is None else executor
     check_type("executor", executor, Executor, "a fosmc.experiments.runs.Executor or None")
     out = Path(out)
+    check_study_folder(out, "sweep", restart=restart)  # before the folder or its lock is made
     out.mkdir(parents=True, exist_ok=True)
     with folder_lock(out, "fosmc sweep"):
         runs = out / "runs"
         if restart:
-            clear_folder(out)
+            clear_folder(out, "sweep")
         has_runs = runs.is_dir() and any(runs.glob("run-*.json"))
         fp = fingerprint(sw)
         check_fingerprint(out, "sweep", config_dict(sw), has_runs, "runs")

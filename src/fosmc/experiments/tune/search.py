@@ -46,6 +46,7 @@ from ..._io import atomic_savefig, atomic_write_text, folder_lock
 from ...sim import Bounds, SimulationDiverged
 from ...simulation import simulate
 from ..runs.executors import cleanup_shielded, quiet_interrupted_trials
+from ..runs.ownership import check_study_folder
 from ..runs.runfiles import check_fingerprint, config_dict
 from ..runs.runner import Executor
 from ..sweep.checks import ConfigError, read_toml
@@ -218,6 +219,7 @@ def tune(
         raise ConfigError(src, "axes", "tuning needs at least one axis to search")
     total = trials or opts["trials"]
     out = Path(out)
+    check_study_folder(out, "tune", restart=restart)  # before the folder or its lock is made
     out.mkdir(parents=True, exist_ok=True)
     with folder_lock(out, "fosmc tune"):
         db = out / "tune.db"
