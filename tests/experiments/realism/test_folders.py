@@ -85,3 +85,32 @@ def test_restart_deletes_only_the_studys_files(tmp_path, study):
         (own / extra).unlink()
     r = run_study(own, TINY, scheduler="serial", restart=True)  # its own folder: restarted
     assert r["counts"]["executed"] == 1
+
+
+def test_a_full_disk_is_one_line_that_names_the_file(tmp_path, monkeypatch, capsys):
+    import errno
+    import os
+
+    from fosmc import _io
+    from fosmc.cli import main
+
+    class Full:
+        def __init__(self, fh):
+            self.fh = fh
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self.fh.close()
+
+        def write(self, data):
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+    real = os.fdopen
+    monkeypatch.setattr(_io.os, "fdopen", lambda fd, *a, **k: Full(real(fd, *a, **k)))
+    out = tmp_path / "study"
+    assert main(["realism", "--quick", "--quiet", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "No space left on device" in err
+    assert str(out / "realism-study.json") in err  # the file that could not be written
