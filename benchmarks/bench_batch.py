@@ -112,7 +112,13 @@ def _packed(asm: str) -> dict[str, int]:
     lines = [ln for ln in asm.splitlines() if ln.startswith("\t") and not ln.startswith("\t.")]
     ymm = sum(1 for ln in lines if "%ymm" in ln)
     packed = sum(1 for ln in lines if re.search(r"\tv\w+pd\s", ln) and "%ymm" in ln)
-    return {"instructions": len(lines), "ymm": ymm, "packed double (ymm)": packed}
+    calls: dict[str, int] = {}
+    for ln in lines:
+        m = re.search(r"\tcall\w*\s+\*?(\S+)", ln)
+        if m:
+            calls[m.group(1)] = calls.get(m.group(1), 0) + 1
+    return {"instructions": len(lines), "ymm": ymm, "packed double (ymm)": packed,
+            "call sites": dict(sorted(calls.items(), key=lambda kv: -kv[1])[:8])}  # fmt: skip
 
 
 def vectorised() -> None:

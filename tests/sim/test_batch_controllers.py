@@ -11,8 +11,10 @@ order); the bound tested is 1e-9 (tests/sim/_batch_helpers.py).
 import dataclasses
 
 import pytest
+from numba import njit
 
 from fosmc import Bounds, Drive, control, robots, scenarios
+from fosmc.law import ControllerKernel
 from fosmc.sim import Sensor
 from fosmc.sim.batch import simulate_batch
 
@@ -57,3 +59,29 @@ def test_plant_step_equal_to_the_control_period():
     for b in range(3):
         res = single(ROBOT, ctrls[b], SC, dt=1e-4, control_dt=1e-4)
         assert_same_run(batch, b, res, T_W, trace=b == 2)
+
+
+@njit
+def _users_law(g, ops, q, qd, qr, qdr, qddr, M, h, adapt, tau, s, scratch):
+    """A user's computed-torque PD, which allocates (the loop calls it, not inlined)."""
+    for i in range(q.shape[0]):
+        s[i] = qd[i] - qdr[i]
+    tau[:] = M @ (qddr - g.kd * (qd - qdr) - g.kp * (q - qr)) + h
+
+
+@dataclasses.dataclass(frozen=True)
+class _UsersPD(control.ComputedTorquePD):
+    def lower(self, n_dof, control_dt, horizon):
+        k = super().lower(n_dof, control_dt, horizon)
+        return ControllerKernel(_users_law, k.gains, k.ops, k.adapt)
+
+
+@pytest.mark.slow
+def test_a_users_own_law_compiled_in_memory():
+    c = _UsersPD()
+    ctrls = [c, c.replace(kp=c.kp * 2), c]
+    drives = [Drive(), Drive(), Drive(noise=(1e-4, 1e-3), seed=3)]
+    batch = simulate_batch(ROBOT, ctrls, SC, drives=drives, t_w=T_W, trace=[1])
+    for b in range(3):
+        res = single(ROBOT, ctrls[b], SC, drive=drives[b])
+        assert_same_run(batch, b, res, T_W, trace=b == 1)

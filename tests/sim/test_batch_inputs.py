@@ -86,6 +86,11 @@ def test_trace_indices(trace):
         _batch(trace=trace)
 
 
+def test_a_run_traced_twice():
+    with pytest.raises(ValueError, match=r"trace lists run 1 twice"):
+        _batch(trace=[1, 1])
+
+
 @pytest.mark.parametrize("t_w", [0.0, 0.05, 1e-4, np.nan])
 def test_a_window_without_two_samples(t_w):
     with pytest.raises(ValueError, match=r"t_w"):

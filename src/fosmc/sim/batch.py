@@ -138,8 +138,9 @@ def _runs(robot, controllers, scenarios, plants, nominal, drives, bounds, dt, co
     dt, control_dt, _ = check_periods(dt, control_dt)
     loops = []
     for b in range(B):
-        plant = _pick(plants, b) or robot
-        nom = _pick(nominal, b) or robot
+        plant, nom = _pick(plants, b), _pick(nominal, b)
+        plant = robot if plant is None else plant
+        nom = robot if nom is None else nom
         try:
             loops.append(closed_loop(plant, plant.n_dof, _pick(controllers, b),
                                      _pick(scenarios, b), nom, dt=dt, control_dt=control_dt,
@@ -289,6 +290,8 @@ def simulate_batch(
         if isinstance(b, (bool, np.bool_)) or not isinstance(b, (int, np.integer)) or not (
                 0 <= b < B):  # fmt: skip
             raise ValueError(f"trace must list run indices in [0, {B}), got {b!r}")
+        if slots[b] >= 0:
+            raise ValueError(f"trace lists run {b} twice")
         slots[b] = j
     kernels, plant_p, nom_p = [], [], []
     for b, lp in enumerate(loops):
