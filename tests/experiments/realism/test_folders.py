@@ -83,6 +83,13 @@ def test_restart_deletes_only_the_studys_files(tmp_path, study):
             run_study(own, TINY, scheduler="serial", restart=True)
         assert tree(own) == before
         (own / extra).unlink()
+    record = (own / "realism-study.json").read_bytes()
+    (own / "realism-study.json").write_text('{"mine": true}')  # in a signed folder too
+    before = tree(own)
+    with pytest.raises(OSError, match=r"realism-study\.json that fosmc realism did not write"):
+        run_study(own, TINY, scheduler="serial", restart=True)
+    assert tree(own) == before
+    (own / "realism-study.json").write_bytes(record)
     r = run_study(own, TINY, scheduler="serial", restart=True)  # its own folder: restarted
     assert r["counts"]["executed"] == 1
 

@@ -190,19 +190,18 @@ def check_own_folder(out: Path, command: str, *, record: str | None = None,
                 f"output folder {str(out)!r} holds the output of fosmc {by} (its MANIFEST.json), "
                 f"not of {what}; {what} would replace it whole: choose another folder")  # fmt: skip
         allowed |= {MANIFEST, *files}
-    elif record is not None and (out / record).exists():
-        kind = _record_kind(out / record)
-        if kind != record.removesuffix(".json"):
-            raise ForeignFolderError(
-                f"output folder {str(out)!r} holds a {record} that {what} did not write (not a "
-                f"fosmc {record.removesuffix('.json')} record); choose an empty or new folder, "
-                "or remove it if it is yours to remove")  # fmt: skip
-    else:
+    elif record is None or not ((out / record).exists() or (out / record).is_symlink()):
         marks = " or ".join((MANIFEST, record) if record else (MANIFEST,))
         raise ForeignFolderError(
             f"output folder {str(out)!r} holds files but no {marks} of {what} "
             f"({', '.join(names[:_SHOWN])}); it would be replaced whole: choose an empty or "
             "new folder")  # fmt: skip
+    if record is not None and ((out / record).exists() or (out / record).is_symlink()):
+        if _record_kind(out / record) != record.removesuffix(".json"):  # signed folder or not
+            raise ForeignFolderError(
+                f"output folder {str(out)!r} holds a {record} that {what} did not write (not a "
+                f"fosmc {record.removesuffix('.json')} record); choose an empty or new folder, "
+                "or remove it if it is yours to remove")  # fmt: skip
     foreign = []
     for name in names:
         p = out / name
