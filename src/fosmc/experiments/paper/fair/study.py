@@ -15,6 +15,7 @@ from typing import Any
 
 from .... import control, metrics, robots, scenarios
 from ....sim import SimulationDiverged
+from ....sim.memory import format_bytes, memory_limit
 from ....simulation import simulate
 from ...runs.executors import quiet_interrupted_trials
 from .fronts import _objectives
@@ -82,6 +83,25 @@ class FairSettings:
             raise ValueError(f"startup_cap must be a finite number > 0, got {cap!r}")
         if not self.t_w < self.horizon:
             raise ValueError(f"t_w must be below the horizon {self.horizon:g}, got {self.t_w!r}")
+        _check_size(self.trials)
+
+
+# Memory of one trial of a study, bytes: Optuna's in-memory record of its 15 gains, 3
+# objectives and constraint, beside our record of its metrics (measured: 7.7 kB with 20 metrics
+# as a user attribute; rounded up).
+TRIAL_BYTES = 10_000
+
+
+def _check_size(trials: int) -> None:
+    """Refuse a budget whose study would not fit in memory, before anything is planned."""
+    need = 2 * trials * TRIAL_BYTES
+    limit, source = memory_limit()
+    if need > limit:
+        raise ValueError(
+            f"trials = {trials} is 2 x {trials} trials a study, whose records need about "
+            f"{format_bytes(need)}, more than the {format_bytes(limit)} one process may take "
+            f"({source}); ask for at most {limit // (2 * TRIAL_BYTES)} trials"
+        )
 
 
 def evaluate(
