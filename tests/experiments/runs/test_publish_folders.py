@@ -108,3 +108,28 @@ def test_a_full_disk_in_a_saver_that_takes_a_name_names_the_target(tmp_path):
     with pytest.raises(OSError) as info:
         _io.atomic_save_path(target, save)
     assert info.value.filename == str(target) and list(tmp_path.iterdir()) == []
+
+
+def test_the_old_folder_a_killed_swap_left_is_removed_next_time(tmp_path, monkeypatch):
+    out = tmp_path / "study"
+    signed = {"producer": "fosmc", "command": "reproduce"}
+    publish(out, lambda stage: (stage / "report.md").write_text("first"), signed)
+    real = _io.shutil.rmtree
+
+    def killed(path, *a, **k):
+        if ".study.old-" in str(path):
+            raise KeyboardInterrupt  # killed after the new folder is in place, before the old goes
+        return real(path, *a, **k)
+
+    monkeypatch.setattr(_io.shutil, "rmtree", killed)
+    with pytest.raises(KeyboardInterrupt):
+        publish(out, lambda stage: (stage / "report.md").write_text("second"), signed)
+    monkeypatch.setattr(_io.shutil, "rmtree", real)
+    assert (out / "report.md").read_text() == "second"
+    (left,) = [p for p in tmp_path.iterdir() if p.name.startswith(".study.old-")]
+    users = tmp_path / ".study.old-abcd1234" / "previous"  # a look-alike, not fosmc's
+    users.mkdir(parents=True)
+    (users / "MANIFEST.json").write_text('{"files": []}')
+    publish(out, lambda stage: (stage / "report.md").write_text("third"), signed)
+    assert not left.exists() and (users / "MANIFEST.json").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".study.old-abcd1234", "study"]

@@ -46,8 +46,8 @@ __all__ = [
 
 PRODUCER = "fosmc"
 MANIFEST = "MANIFEST.json"
-# fosmc's own hidden files in a folder: its lock, its write test, its atomic writes' temporaries
-_OURS_HIDDEN = re.compile(r"\.fosmc\.lock|\.fosmc-write-test-.*")
+# fosmc's own hidden files in a folder: its lock, its write test, the marker of a staged folder
+_OURS_HIDDEN = re.compile(r"\.fosmc\.lock|\.fosmc-write-test-.*|\.fosmc-staging")
 # the manifests of a fosmc older than the signature: the keys each command wrote
 _LEGACY = {
     "reproduce": {"fosmc", "quick", "platform", "date", "files"},

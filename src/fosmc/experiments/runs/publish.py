@@ -12,7 +12,8 @@ A study killed so hard that it could not remove its staging folder (SIGKILL,
 a power cut) leaves it behind; the next :func:`publish` beside the same
 folder removes it (:func:`remove_stale_stages`), but only if it is one of
 fosmc's: its name is ``.<out>.staging-XXXXXXXX``, it holds fosmc's marker
-file, and the process that made it, on this machine, is dead.
+file (there until the folder is in place), and the process that made it, on
+this machine, is dead.
 """
 
 from __future__ import annotations
@@ -83,6 +84,19 @@ def _stale(stage: Path) -> bool:
     return who["pid"] != os.getpid() and not _alive(who["pid"])
 
 
+def _stale_old(old: Path, out: Path) -> bool:
+    """Whether ``old`` is the replaced folder of a swap killed before it removed it."""
+    if old.is_symlink() or not old.is_dir() or not out.is_dir() or out.is_symlink():
+        return False  # with no ``out``, a swap may be half-way (or was killed there): keep it
+    try:
+        if old.stat().st_uid != os.getuid() or [p.name for p in old.iterdir()] != ["previous"]:
+            return False
+        manifest = json.loads((old / "previous" / MANIFEST).read_bytes())
+    except (OSError, ValueError):
+        return False
+    return isinstance(manifest, dict) and manifest.get("producer") == "fosmc"
+
+
 def remove_stale_stages(out: Path) -> list[Path]:
     """Remove the staging folders of ``out`` left by a killed fosmc, and nothing else.
 
@@ -90,7 +104,10 @@ def remove_stale_stages(out: Path) -> list[Path]:
     folder of ``out`` (``.<name>.staging-`` and the 8 characters of
     :func:`tempfile.mkdtemp`), it is a real folder of this user, it holds
     fosmc's marker file (:data:`STAGE_MARKER`), and the process the marker
-    names is of this machine and no longer runs.
+    names is of this machine and no longer runs. The folder that a swap
+    replaced (``.<name>.old-XXXXXXXX/previous``, see :func:`fosmc._io.swap_in`)
+    and was killed before removing is removed too, if ``out`` is in place and
+    ``previous`` is a signed fosmc folder (its ``MANIFEST.json`` names fosmc).
 
     Parameters
     ----------
@@ -102,12 +119,14 @@ def remove_stale_stages(out: Path) -> list[Path]:
     list of Path
         The folders removed.
     """
-    pattern = re.compile(rf"\.{re.escape(out.name)}\.staging-[a-z0-9_]{{8}}")
+    stage = re.compile(rf"\.{re.escape(out.name)}\.staging-[a-z0-9_]{{8}}")
+    old = re.compile(rf"\.{re.escape(out.name)}\.old-[a-z0-9_]{{8}}")
     removed = []
     if not out.parent.is_dir():
         return removed
     for p in sorted(out.parent.iterdir()):
-        if pattern.fullmatch(p.name) and _stale(p):
+        if (stage.fullmatch(p.name) and _stale(p)) or (old.fullmatch(p.name)
+                                                       and _stale_old(p, out)):  # fmt: skip
             shutil.rmtree(p, ignore_errors=True)
             removed.append(p)
     return removed
@@ -155,10 +174,10 @@ def publish(out: Path, build: Callable[[Path], R], manifest: dict[str, Any], *,
         atomic_write_text(stage / MANIFEST, json.dumps(full, indent=1) + "\n")
         if check is not None:
             check()
-        with contextlib.suppress(FileNotFoundError):
-            (stage / STAGE_MARKER).unlink()
         swap_in(stage, out)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
+    with contextlib.suppress(FileNotFoundError):  # marked until it is in place
+        (out / STAGE_MARKER).unlink()
     return result
