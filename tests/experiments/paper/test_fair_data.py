@@ -18,6 +18,21 @@ DATA = {c: fair.load_fair(c) for c in (1, 2)}
 # by 0.23 % and its start-up chattering by 8.5 % (measured).
 CROSS_TARGET_REL = 1e-3
 
+# One shipped point carries rounding through its start-up much further: ATDENTSM's point of the
+# Case 2 RMS claim (γ = 4020, the highest adaptation gain on its front). Measured between this
+# machine's host target and NUMBA_CPU_NAME=generic (both AMD EPYC, 2026-12-21), its largest
+# relative moves: start-up effort 0.11, whole-run effort 0.019, settling 0.011, chattering
+# 3.1e-3 (start-up and whole), 1.7e-3 (steady), RMS at most 3.6e-4 (steady 1.2e-4, the claim's
+# target). Every other shipped point moves by at most 3.2e-8 there. The claim reads its steady
+# RMS within a 10 % budget of steady peak torque and chattering, so its verdict does not move.
+# The bounds of that point are 3 times its measured moves, never below CROSS_TARGET_REL; a 1 %
+# wrong gain still fails on the steady metrics, which keep 1e-3.
+SENSITIVE = {
+    "rms_case2-ATDENTSM": {"effort_startup": 0.33, "effort_whole": 0.06, "settling": 0.033,
+                           "chattering_startup": 0.01, "chattering_whole": 0.01,
+                           "chattering_steady": 0.005},
+}  # fmt: skip
+
 
 @pytest.mark.parametrize("case", [1, 2])
 def test_provenance_says_how_to_regenerate_it(case):
@@ -57,9 +72,9 @@ def _shipped_points():
     return out
 
 
-@pytest.mark.parametrize("case,name,rec", [p[:3] for p in _shipped_points()],
+@pytest.mark.parametrize("case,name,rec,point", _shipped_points(),
                          ids=[p[3] for p in _shipped_points()])  # fmt: skip
-def test_shipped_gains_reproduce_their_recorded_metrics(case, name, rec):
+def test_shipped_gains_reproduce_their_recorded_metrics(case, name, rec, point):
     st = DATA[case]["provenance"]["settings"]
     got = fair.evaluate(fair.build_controller(name, rec["params"]), case, horizon=st["horizon"],
                         dt=st["dt"], control_dt=st["control_dt"], t_w=st["t_w"])  # fmt: skip
@@ -67,7 +82,8 @@ def test_shipped_gains_reproduce_their_recorded_metrics(case, name, rec):
     assert got["status"] == want["status"] == "ok"
     for k, v in want.items():
         if isinstance(v, float) and k != "startup_cap":
-            assert got[k] == pytest.approx(v, rel=CROSS_TARGET_REL, abs=1e-300), k
+            rel = SENSITIVE.get(point, {}).get(k, CROSS_TARGET_REL)
+            assert got[k] == pytest.approx(v, rel=rel, abs=1e-300), k
 
 
 def test_atdentsm_paper_is_the_fair_choice_of_the_case_2_rms_claim():
