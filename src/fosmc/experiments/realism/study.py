@@ -8,6 +8,13 @@ staging folder beside ``OUT`` (the run files hard-linked into it) and the
 staging folder is renamed into place, as ``fosmc reproduce`` does: a reader
 never sees half a report, and a study killed while reporting leaves the
 previous one as it was.
+
+Only a folder that fosmc realism wrote is used
+(:func:`fosmc.experiments.runs.ownership.check_own_folder`): absent, empty,
+or signed by its ``MANIFEST.json`` or its ``realism-study.json``, and holding
+nothing but the files they list (in ``runs/`` and ``traces/`` only run files
+and traces); anything else is refused before any work, and ``restart``
+removes only the study's run files, traces and record.
 """
 
 from __future__ import annotations
