@@ -285,13 +285,16 @@ def compare(res, c: dict[str, np.ndarray]) -> Difference:
     expression of the Coriolis terms, so every tick differs in its last bits
     (~1e-16 relative). Measured on the 20 s run: |Δq| <= 7e-16 rad and
     |Δτ| <= 1.3e-13 of the peak for every build (benchmarks/README.md): the
-    loop contracts, so rounding does not grow. Why a margin of 1000 and not
-    less: the law switches on sign(s), and s sits near 0 in the sliding
-    phase; a rounding that flipped sign(s) at one tick would move τ there by
-    up to 1e-2 of its peak (δ6 D^α1 sign(s) alone by ~0.05 N m). None does in
-    this run; if one did, this check would fail and say so. A wrong term
-    anywhere moves q by far more than the bound (tests/test_c_anchor.py
-    changes one inertia constant, a gain or an SOE kernel by 1e-8 relative and sees each).
+    loop contracts, so rounding does not grow. The margin of 1000 is for
+    another machine's rounding; one thing would break it: the law switches on
+    sign(s), so a rounding that flipped sign(s) at one tick would move τ
+    there by M̂ times twice the switching terms (the bound l̂1 + l̂2‖q‖ +
+    l̂3‖q̇‖² ≈ 0.04 and δ6 c0 ≈ 0.026 rad/s², c0 the first weight of D^α1):
+    0.2-0.9 N m, 2e-4 of the peak (4757 N m at the start). That needs |s| within rounding
+    of 0 at a tick; in this run |s| chatters at about 1e-2 (its median after
+    2 s), and no tick flips. A wrong term anywhere moves q by far more than
+    the bound (tests/test_c_anchor.py changes one inertia constant, a gain or
+    an SOE kernel by 1e-8 relative and sees each).
 
     Parameters
     ----------
