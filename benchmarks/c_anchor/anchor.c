@@ -205,10 +205,12 @@ static inline void akb(const double *restrict p, const double *restrict q,
     m[4] = E * t.s3 + I(12) * t.c3 + I(6) + 2.0 * I(15);
     m[5] = p[P_IM + 2] + I(6) + 2.0 * I(15);
 
-    /* dM/dq2 (d2*) and dM/dq3 (d3*); d/dq2 of a22, a23, a33 and d/dq3 of a33 are 0 */
+    /* C(q, q') q' = Mdot q' - 1/2 [q'^T (dM/dq_i) q']_i (Christoffel symbols of the first kind),
+     * with dM/dq1 = 0. dM/dq2 (d2_*) and dM/dq3 (d3_*); d/dq2 of a22, a23, a33 and d/dq3 of
+     * a33 are 0. */
     double c2s2 = t.c2 * t.c2 - t.s2 * t.s2, cs2 = 2.0 * t.s2 * t.c2;
     double c2s23 = cc - ss, cs23 = 2.0 * sc;
-    double d13 = -F * t.s23 + I(13) * t.c23; /* d a13/dq2 = d a13/dq3 = d(a12 - ...)/dq3 */
+    double d13 = -F * t.s23 + I(13) * t.c23; /* d a13/dq2 = d a13/dq3 = d a12/dq3 */
     double d3_11 = A * cs23 + Bc * c2s23 + 2.0 * E * t.c2 * t.c23 - 2.0 * I(12) * t.c2 * t.s23;
     double d2_11 = -I(3) * cs2 + A * cs23 + Bc * c2s23 + I(11) * c2s2
                    + 2.0 * E * (t.c2 * t.c23 - t.s2 * t.s23)
