@@ -121,3 +121,22 @@ def test_a_full_disk_is_one_line_that_names_the_file(tmp_path, monkeypatch, caps
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "No space left on device" in err
     assert str(out / "realism-study.json") in err  # the file that could not be written
+
+
+def test_the_command_line_touches_neither_a_link_nor_the_folder_of_reproduce(tmp_path, capsys):
+    from fosmc.cli import main
+
+    out = tmp_path / "reproduced"
+    out.mkdir()
+    (out / "report.md").write_text("a reproduction")
+    (out / "MANIFEST.json").write_text(json.dumps(
+        {"producer": "fosmc", "command": "reproduce", "files": ["report.md"]}))  # fmt: skip
+    before, stamp = tree(out), out.stat().st_mtime_ns
+    link = tmp_path / "link"
+    link.symlink_to(out)
+    assert main(["realism", "--quick", "--quiet", "--out", str(link)]) == 2
+    assert "is a symbolic link" in capsys.readouterr().err
+    assert main(["realism", "--quick", "--quiet", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "holds the output of fosmc reproduce" in err
+    assert tree(out) == before and out.stat().st_mtime_ns == stamp  # not even a probe file
