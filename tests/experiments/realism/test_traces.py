@@ -8,9 +8,18 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from fosmc.experiments.realism import runner
 from fosmc.experiments.realism.study import RealismSettings, run_study
+from fosmc.experiments.realism.traces import (
+    ARRAYS,
+    TraceError,
+    load_trace,
+    save_trace,
+    trace_path,
+)
 
 ENTRIES = ("case2/AFoFxNTSM/paper", "case2/ATDENTSM/paper")
 # ideal and encoder: every run traced, and the encoder figure reads the traces
@@ -24,42 +33,66 @@ def tree(folder: Path) -> dict[str, bytes]:
 
 
 @pytest.fixture(scope="module")
-def studies(tmp_path_factory) -> tuple[Path, Path]:
-    """The traced study, and the same study with another horizon (another fingerprint)."""
-    base = tmp_path_factory.mktemp("traces")
-    run_study(base / "a", TRACED, scheduler="serial")
-    other = RealismSettings.quick(conditions=("ideal", "encoder"), entries=ENTRIES[:1],
-                                  horizon=1.4)  # fmt: skip
-    run_study(base / "b", other, scheduler="serial")
-    return base / "a", base / "b"
+def study(tmp_path_factory) -> Path:
+    """The traced study (copied by the tests, never changed)."""
+    out = tmp_path_factory.mktemp("traces") / "a"
+    run_study(out, TRACED, scheduler="serial")
+    return out
 
 
-def _truncate(t: Path, other: Path) -> None:
+def _truncate(t: Path) -> None:
     p = t / "run-000000.npz"
     p.write_bytes(p.read_bytes()[:200])
 
 
-def _swap(t: Path, other: Path) -> None:
+def _swap(t: Path) -> None:
     a, b = (t / "run-000000.npz").read_bytes(), (t / "run-000001.npz").read_bytes()
     (t / "run-000000.npz").write_bytes(b)
     (t / "run-000001.npz").write_bytes(a)
 
 
-def _foreign(t: Path, other: Path) -> None:
-    shutil.copy(other / "traces" / "run-000000.npz", t / "run-000000.npz")
+def _foreign(t: Path) -> None:
+    """Run 0's trace as another study (another fingerprint) writes it."""
+    spec = next(s for s in runner.plan(TRACED.selected_conditions(), TRACED.selected_entries(),
+                                       TRACED.seeds, TRACED.seed) if s.index == 0)  # fmt: skip
+    with np.load(t / "run-000000.npz") as d:
+        arrays = {k: d[k] for k in ARRAYS}
+    save_trace(t / "run-000000.npz", spec, "f" * 64, arrays)
 
 
+def test_a_trace_is_read_only_as_the_trace_of_its_run(tmp_path):
+    specs = runner.plan(TRACED.selected_conditions(), TRACED.selected_entries(), 1, 0)
+    arrays = {"time": np.linspace(0, 1, 5), "error": np.ones((5, 3)), "tau": np.ones((5, 3)),
+              "tau_max": np.full(3, np.inf)}  # fmt: skip
+    a, b = (trace_path(tmp_path, s) for s in specs)
+    save_trace(a, specs[0], "study", arrays)
+    assert load_trace(a, specs[0], "study")["tau"].shape == (5, 3)
+    assert load_trace(tmp_path / "none.npz", specs[0], "study") is None  # no trace: no run
+    for path, spec, study, why in [
+        (a, specs[1], "study", "records run 0 .*, not run 1"),  # swapped
+        (a, specs[0], "another", "records run 0 .* of another study"),  # foreign
+    ]:
+        with pytest.raises(TraceError, match=f"trace {re.escape(str(path))}: {why}"):
+            load_trace(path, spec, study)
+    b.write_bytes(a.read_bytes()[:100])  # truncated
+    with pytest.raises(TraceError, match=f"trace {re.escape(str(b))}: truncated or unreadable"):
+        load_trace(b, specs[1], "study")
+    np.savez(b, time=arrays["time"])  # another .npz
+    with pytest.raises(TraceError, match=r"not a trace of fosmc realism \(no error, tau"):
+        load_trace(b, specs[1], "study")
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("damage", "why"),
     [(_truncate, "truncated or unreadable"), (_swap, "records run 1 .*not run 0"),
      (_foreign, "of another study")],
 )  # fmt: skip
-def test_a_bad_trace_is_named_and_its_run_made_again(studies, tmp_path, damage, why):
-    good, other = studies
+def test_a_bad_trace_is_named_and_its_run_made_again(study, tmp_path, damage, why):
     out = tmp_path / "study"
-    shutil.copytree(good, out)
+    shutil.copytree(study, out)
     before = tree(out)
-    damage(out / "traces", other)
+    damage(out / "traces")
     notes: list[str] = []
     r = run_study(out, TRACED, scheduler="serial", log=notes.append)
     said = " | ".join(notes)
@@ -92,7 +125,15 @@ def _comparable(name: str, data: bytes) -> bytes:
 KILLED_IN_REPORT = """
 import os, signal, sys
 from fosmc.experiments.realism import report
+from fosmc.experiments.realism import runner
 from fosmc.experiments.realism.study import RealismSettings, run_study
+from fosmc.experiments.realism.traces import (
+    ARRAYS,
+    TraceError,
+    load_trace,
+    save_trace,
+    trace_path,
+)
 
 real = report.write_report
 
