@@ -112,13 +112,9 @@ def _packed(asm: str) -> dict[str, int]:
     lines = [ln for ln in asm.splitlines() if ln.startswith("\t") and not ln.startswith("\t.")]
     ymm = sum(1 for ln in lines if "%ymm" in ln)
     packed = sum(1 for ln in lines if re.search(r"\tv\w+pd\s", ln) and "%ymm" in ln)
-    calls: dict[str, int] = {}
-    for ln in lines:
-        m = re.search(r"\tcall\w*\s+\*?(\S+)", ln)
-        if m:
-            calls[m.group(1)] = calls.get(m.group(1), 0) + 1
+    calls = sum(1 for ln in lines if re.match(r"\tcall", ln))  # libm's sin, cos, exp, log, ...
     return {"instructions": len(lines), "ymm": ymm, "packed double (ymm)": packed,
-            "call sites": dict(sorted(calls.items(), key=lambda kv: -kv[1])[:8])}  # fmt: skip
+            "calls": calls}  # fmt: skip
 
 
 def vectorised() -> None:
