@@ -42,11 +42,13 @@ def realism(tmp_path_factory) -> Path:
     return out
 
 
-@pytest.mark.parametrize("legacy", [False, True])
+@pytest.mark.parametrize(
+    "legacy", [(), ("producer", "command"), ("producer", "command", "platform", "run_platforms")]
+)
 def test_a_realism_study_and_a_link_to_it_are_refused(realism, tmp_path, stub, legacy):
-    if legacy:  # the manifest of a fosmc older than the signature
+    if legacy:  # the manifest of a fosmc older than the signature (and the platform record)
         m = json.loads((realism / "MANIFEST.json").read_text())
-        m = {k: v for k, v in m.items() if k not in ("producer", "command")}
+        m = {k: v for k, v in m.items() if k not in legacy}
         (realism / "MANIFEST.json").write_text(json.dumps(m))
     before = tree(realism)
     assert sum(n.startswith("runs/run-") for n in before) == 3

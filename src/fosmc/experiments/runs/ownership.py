@@ -48,11 +48,15 @@ PRODUCER = "fosmc"
 MANIFEST = "MANIFEST.json"
 # fosmc's own hidden files in a folder: its lock, its write test, the marker of a staged folder
 _OURS_HIDDEN = re.compile(r"\.fosmc\.lock|\.fosmc-write-test-.*|\.fosmc-staging")
-# the manifests of a fosmc older than the signature: the keys each command wrote
+# the manifests of a fosmc older than the signature: the keys each command wrote (with and
+# without the compile platform and the runs' platforms, recorded since 2026-12-16)
 _LEGACY = {
-    "reproduce": {"fosmc", "quick", "platform", "date", "files"},
-    "realism": {"fosmc", "quick", "fingerprint", "platform", "run_platforms", "date", "files"},
-}
+    "reproduce": ({"fosmc", "quick", "platform", "date", "files"}, {"fosmc", "quick", "date",
+                                                                    "files"}),
+    "realism": ({"fosmc", "quick", "fingerprint", "platform", "run_platforms", "date", "files"},
+                {"fosmc", "quick", "fingerprint", "platform", "date", "files"},
+                {"fosmc", "quick", "fingerprint", "date", "files"}),
+}  # fmt: skip
 _SHOWN = 5
 
 
@@ -91,8 +95,8 @@ def _manifest_command(path: Path) -> tuple[str | None, list[str]]:
         return None, []
     if m.get("producer") == PRODUCER and isinstance(m.get("command"), str):
         return m["command"], files
-    for command, keys in _LEGACY.items():
-        if set(m) == keys and isinstance(m.get("fosmc"), str):
+    for command, layouts in _LEGACY.items():
+        if set(m) in layouts and isinstance(m.get("fosmc"), str):
             return command, files
     return None, []
 
