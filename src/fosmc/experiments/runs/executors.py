@@ -249,11 +249,33 @@ def _map_pool(fn: Callable, tasks: Sequence[tuple], done: Callable[[Any], None],
             procs = list((getattr(pool, "_processes", None) or {}).values())
             pool.shutdown(wait=False, cancel_futures=True)
             stop_processes(procs)
+            _forget_manager(pool)
         if isinstance(exc, BrokenProcessPool):
             raise RuntimeError(f"a worker process died ({exc}); the finished runs are saved: "
                                "run the same command to resume") from None  # fmt: skip
         raise
     pool.shutdown(wait=True)
+
+
+def _forget_manager(pool: Any) -> None:
+    """Let a stopped pool's manager thread end, and keep Python's exit hook from waking it.
+
+    Once its workers are killed the manager thread closes its wake-up pipe; Python
+    3.11's exit hook (``concurrent.futures.process._python_exit``) still writes to
+    every manager's pipe, and printed "Exception ignored in: <module 'threading'>
+    ... OSError: [Errno 9] Bad file descriptor" after the command's one line (seen
+    in 2 of 5 interrupted reproductions). Private names, so every step may fail
+    quietly: the worst case is that message.
+    """
+    thread = getattr(pool, "_executor_manager_thread", None)
+    if thread is None:
+        return
+    with contextlib.suppress(Exception):
+        thread.join(2.0)
+        if not thread.is_alive():
+            from concurrent.futures import process
+
+            process._threads_wakeups.pop(thread, None)
 
 
 def _map_dask(fn: Callable, tasks: Sequence[tuple], done: Callable[[Any], None],
