@@ -31,3 +31,43 @@ def test_tune_fair_refuses_it_at_once_and_writes_nothing(tmp_path):
     assert r.returncode == 2 and r.stderr.startswith("fosmc: error: trials = 1000000000 ")
     assert r.stderr.count("\n") == 1 and not out.exists()
     assert time.monotonic() - t0 < 60 * SLOW  # no plan of 2e9 trials was built
+
+
+def test_realism_counts_its_runs_as_its_plan_builds_them():
+    from fosmc.experiments.realism import runner
+    from fosmc.experiments.realism.size import n_runs
+    from fosmc.experiments.realism.study import RealismSettings
+
+    st = RealismSettings.quick()
+    conds, ents = st.selected_conditions(), st.selected_entries()
+    for seeds in (1, 3):
+        assert n_runs(conds, len(ents), seeds) == len(runner.plan(conds, ents, seeds, 0))
+
+
+def test_realism_refuses_seeds_beyond_memory_or_disk(tmp_path, monkeypatch):
+    from fosmc.experiments.realism import size
+    from fosmc.experiments.realism.study import RealismSettings
+
+    st = RealismSettings.quick()
+    conds, ents = st.selected_conditions(), len(st.selected_entries())
+    n8 = size.n_runs(conds, ents, 8)
+    with pytest.raises(ValueError, match=r"seeds = 1000000000 makes .* runs, .* in memory"):
+        size.check_size(conds, ents, 10**9, tmp_path)
+    assert size.check_size(conds, ents, 8, tmp_path) == n8
+    # the bound is the memory limit ...
+    monkeypatch.setattr(size, "memory_limit", lambda: (n8 * size.SPEC_BYTES, "a test"))
+    assert size.check_size(conds, ents, 8, tmp_path) == n8
+    with pytest.raises(ValueError, match=r"\(a test\); at most 8 seeds fit"):
+        size.check_size(conds, ents, 9, tmp_path)
+    # ... and the free disk of the output folder, for its run files
+    monkeypatch.setattr(size, "memory_limit", lambda: (2**60, "a test"))
+    monkeypatch.setattr(size, "_disk_free", lambda out: n8 * size.RUN_FILE_BYTES)
+    with pytest.raises(ValueError, match=r"for its run files, more than .* at most 8 seeds fit"):
+        size.check_size(conds, ents, 9, tmp_path / "not" / "yet")
+
+
+def test_fosmc_realism_refuses_it_at_once_and_creates_no_folder(tmp_path):
+    out = tmp_path / "rz"
+    r = run("realism", "--seeds", str(10**9), "--out", str(out), "--quiet")
+    assert r.returncode == 2 and r.stderr.startswith("fosmc: error: seeds = 1000000000 makes ")
+    assert r.stderr.count("\n") == 1 and not out.exists()

@@ -81,6 +81,7 @@ def main(args: argparse.Namespace) -> int:
     from ..._extras import require
     from ..._io import check_output_dir
     from ..runs.ownership import check_own_folder
+    from .size import check_size
     from .study import RECORD, SUBFOLDERS, run_study
 
     _check(args)
@@ -88,8 +89,9 @@ def main(args: argparse.Namespace) -> int:
         require("distributed", "dist", f"scheduler {args.scheduler!r} (Dask)")
     out = args.out or (QUICK_OUT if args.quick else DEFAULT_OUT)
     check_own_folder(Path(out), "realism", record=RECORD, subfolders=SUBFOLDERS)  # before mkdir
-    check_output_dir(out, "--out")
     st = _settings(args)
+    check_size(st.selected_conditions(), len(st.selected_entries()), st.seeds, Path(out))
+    check_output_dir(out, "--out")
     from ..._progress import Progress  # the bar of fosmc sweep and tune
 
     bar = Progress("fosmc realism", "run", args.quiet)

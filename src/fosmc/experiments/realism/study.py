@@ -40,6 +40,7 @@ from ..runs.runner import Executor, run_pending
 from . import conditions as cd
 from . import controllers as ct
 from . import runner
+from .size import check_size
 from .traces import TraceError, load_trace, trace_path
 
 __all__ = ["METRICS", "RealismSettings", "aggregate", "run_study"]
@@ -294,8 +295,9 @@ def run_study(
     st = RealismSettings() if settings is None else settings
     out = Path(out)
     check_own_folder(out, "realism", record=RECORD, subfolders=SUBFOLDERS)
-    out.mkdir(parents=True, exist_ok=True)
     conds, ents = st.selected_conditions(), st.selected_entries()
+    check_size(conds, len(ents), st.seeds, out)  # before a plan of that size is built
+    out.mkdir(parents=True, exist_ok=True)
     with folder_lock(out, "fosmc realism"):
         check_own_folder(out, "realism", record=RECORD, subfolders=SUBFOLDERS)  # under the lock
         if restart:
