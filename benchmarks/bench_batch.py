@@ -14,7 +14,7 @@ alternating, ``--repeat`` times:
 
 Then the memory of a B = 1024 metrics-only batch (tracemalloc's peak over the
 call, which counts NumPy's arrays; it does not grow with the horizon), whether
-LLVM vectorised the batch loop (packed AVX instructions in ``run_one``'s
+LLVM vectorised the batch loop (packed AVX instructions in ``run_batch``'s
 assembly, against the single-run loop's), (``--asm``), and with ``--cold`` the compile
 time of each loop in a fresh process with an empty loop cache.
 """
@@ -129,8 +129,7 @@ def vectorised() -> None:
     kernels = (pk.forward_dynamics(), ck.law, pk.mass_bias, pk.mass_bias, sc.reference,
                sc.external)  # fmt: skip
     run = batch_loop_for(*kernels, BatchLayout(type(ck.gains), (1, 1, 1), (1, 1, 1)))
-    one = run.py_func.__globals__["run_one"]
-    for name, d in (("batch run_one", one), ("single-run run_loop", cache.loop_for(*kernels))):
+    for name, d in (("batch run_batch", run), ("single-run run_loop", cache.loop_for(*kernels))):
         sig = d.signatures[0]
         asm, llvm = d.inspect_asm(sig), d.inspect_llvm(sig)
         print(f"{name}: {_packed(asm)}, '<4 x double>' in its LLVM IR: "

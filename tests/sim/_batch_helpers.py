@@ -9,8 +9,8 @@ from fosmc import metrics
 
 # The agreement of a batch run with its single run (see fosmc.sim.batch): relative to the
 # signal's scale for the trajectories, relative for each metric of fosmc.metrics.summary.
-TRAJ_RTOL = 1e-9
-METRIC_RTOL = 1e-9
+TRAJ_RTOL = 1e-12
+METRIC_RTOL = 1e-12
 
 
 def single(robot, ctrl, scenario, *, dt=1e-4, control_dt=1e-3, nominal=None, drive=None,

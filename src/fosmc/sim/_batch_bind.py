@@ -10,6 +10,13 @@ each run's NamedTuples from the batch's arrays (batch first) and runs the runs
 disk, under the same rules, folder checks and keys as the single-run loops
 (only fosmc's own kernels; ``loops-<key>`` of the sources it is compiled
 from), or compiled in memory.
+
+``run_one`` is inlined into ``run_batch`` (numba IR), so that the batch loop
+is one compiled function, as the single run's loop is. Compiled as a
+dispatcher of its own and called, it gave a loop whose AFoFxNTSM torque
+differed from the single run's by 3.4e-13 N m once ``run_batch`` was loaded
+from numba's cache in a later process (fresh in the first process, it agreed
+to the bit): the two compiles did not round alike.
 """
 
 from __future__ import annotations
@@ -151,7 +158,7 @@ def source(kernels: dict, layout: BatchLayout, cached: bool) -> str:
         (_template.accel, "_accel = njit(inline='always')(accel)"),
         (_template.control_tick, "_tick = njit(inline='always')(control_tick)"),
         (_batch_template._accumulate, "_accumulate = njit(inline='always')(_accumulate)"),
-        (_batch_template.run_one, "run_one = jit_loop(run_one, cache={cached})"),
+        (_batch_template.run_one, "run_one = njit(inline='always')(run_one)"),
     ):
         lines += ["", "", inspect.getsource(f), binding.format(cached=cached)]
     n_gains = 0 if layout.gains is None else len(layout.gains._fields)
@@ -217,7 +224,7 @@ def _generated(kernels: dict, layout: BatchLayout, directory: Path):
         except BaseException:
             del sys.modules[name]
             raise
-    for dispatcher in (module.run_batch, module.run_one):
+    for dispatcher in (module.run_batch,):
         guard_cache(dispatcher, folder / "__pycache__", cache._warn_once, cache._reason)
     return module.run_batch
 
