@@ -1,11 +1,10 @@
 """Every registered controller: each run of a batch equals fosmc.simulate of its settings.
 
-Slow: each controller compiles a batch loop of its own (10-40 s cold on 2 shared
+Slow: each controller compiles a batch loop of its own (14-24 s cold on 2 shared
 cores). Measured over 2 s of Case 2 (control_dt = 1e-3): the trajectories are
-bitwise those of fosmc.simulate for every law but AFoFxNTSM's (2.4e-16 of the
-torque's scale: the law is compiled in another function), the metrics agree
-to <= 5.2e-14 relative (NumPy sums pairwise where the batch sums in time
-order); the bound tested is 1e-9 (tests/sim/_batch_helpers.py).
+bitwise those of fosmc.simulate for every law; the metrics agree to <= 5.2e-14
+relative (NumPy sums pairwise where the batch sums in time order); the bound
+tested is 1e-12 (tests/sim/_batch_helpers.py).
 """
 
 import dataclasses

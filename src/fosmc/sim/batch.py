@@ -15,15 +15,15 @@ it goes, and stops on its own when it diverges; only the runs listed in
 
 Agreement with :func:`fosmc.simulate`: a run of a batch executes the same
 source (:mod:`fosmc.sim._batch_template`) with the same inlined kernels and
-fast-math flags (:data:`fosmc.fractional.compiled.FASTMATH`), but compiled
-apart, in another function; with reassociation allowed, LLVM may split a
-vectorised sum (the SOE memories' Σ w_k U_k) into other partial sums, or fuse
-other multiply-adds, so the two agree to rounding, not by construction to the
-bit. Measured over 2 s of Case 2 (control_dt = 1e-3), every registered
-controller: the trajectories are bitwise equal for seven, and AFoFxNTSM's
-torque differs by at most 2.4e-16 of its largest value; the metrics, which
-the batch sums in time order where NumPy sums pairwise, agree to at most
-5.2e-14 relative. The tests bound both by 1e-9 (tests/sim/_batch_helpers.py).
+fast-math flags (:data:`fosmc.fractional.compiled.FASTMATH`), in one compiled
+function as the single run's loop is, but compiled apart from it; with
+reassociation allowed, LLVM could split a vectorised sum (the SOE memories'
+Σ w_k U_k) or fuse multiply-adds otherwise, so the agreement is to rounding,
+not to the bit by construction. Measured over 2 s of Case 2
+(control_dt = 1e-3), every registered controller, fresh or loaded from the
+cache: q, q̇ and τ are bitwise those of the single run; the metrics, which the
+batch sums in time order where NumPy sums pairwise, agree to at most 5.2e-14
+relative. The tests bound both by 1e-12 (tests/sim/_batch_helpers.py).
 Results do not depend on the batch around a run, its chunk or its thread
 (each run is seeded on its own; numba's generator is per thread).
 """
