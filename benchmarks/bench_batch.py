@@ -17,6 +17,18 @@ call, which counts NumPy's arrays; it does not grow with the horizon), whether
 LLVM vectorised the batch loop (packed AVX instructions in ``run_batch``'s
 assembly, against the single-run loop's), (``--asm``), and with ``--cold`` the compile
 time of each loop in a fresh process with an empty loop cache.
+
+Measured on the shared 2-core development machine (AMD EPYC, AVX-512), on
+2026-12-21, load average about 4: per-core ratio 1.14-1.31 (median 1.30) at
+2 s, 1.12-1.22 at 20 s, far from the 3x target: each run of a batch is still
+one scalar loop (the only packed AVX work is within a run, the SOE memories),
+and a perf profile of a batch puts about half the loop's time in libm's
+sin, sincos, exp and log, which LLVM cannot vectorise without a vector math
+library (``pip install icc_rt`` installs SVML, but PyPI's llvmlite 0.50 is not
+built to use it: numba reports SVML not operational). The ratio comes from
+the single run's full trace (29 MB at 20 s) that a metrics-only batch does not
+write. B = 1024 metrics-only: 18 MiB. Cold compiles: simulate's loop 13.5 s,
+the batch loop 29.1 s.
 """
 
 from __future__ import annotations
