@@ -10,7 +10,7 @@ alternating, ``--repeat`` times:
 - ``fosmc.simulate`` of one run (its full trace, as today);
 - ``fosmc.simulate_batch`` of B runs (gains δ4 spread over the batch, metrics
   only) on one thread: run-steps per second per core, and its ratio to the
-  single run's; then on every core, for the aggregate.
+  single run's, in wall and in CPU time; then on every core, for the aggregate.
 
 Then the memory of a B = 1024 metrics-only batch (tracemalloc's peak over the
 call, which counts NumPy's arrays; it does not grow with the horizon), whether
@@ -19,8 +19,9 @@ assembly, against the single-run loop's), (``--asm``), and with ``--cold`` the c
 time of each loop in a fresh process with an empty loop cache.
 
 Measured on the shared 2-core development machine (AMD EPYC, AVX-512), on
-2026-12-21, load average about 4: per-core ratio 1.14-1.31 (median 1.30) at
-2 s, 1.12-1.22 at 20 s, far from the 3x target: each run of a batch is still
+2026-12-21, load average 2.5-4: per-core ratio 0.99-1.31 over two runs of
+six rounds at 2 s (medians 1.30 wall; 1.17 wall, 1.18 CPU time), 1.12-1.22
+at 20 s, far from the 3x target: each run of a batch is still
 one scalar loop (the only packed AVX work is within a run, the SOE memories),
 and a perf profile of a batch puts about half the loop's time in libm's
 sin, sincos, exp and log, which LLVM cannot vectorise without a vector math
@@ -72,10 +73,11 @@ def controllers(B: int) -> list:
     return [CTRL.replace(delta4=float(d)) for d in np.linspace(40.0, 60.0, B)]
 
 
-def timed(f) -> float:
-    t = time.perf_counter()
+def timed(f) -> tuple[float, float]:
+    """Wall and CPU seconds of ``f()`` (CPU: this process's, all its threads)."""
+    t, c = time.perf_counter(), time.process_time()
     f()
-    return time.perf_counter() - t
+    return time.perf_counter() - t, time.process_time() - c
 
 
 def speed(B: int, horizon: float, repeat: int) -> None:
@@ -94,18 +96,21 @@ def speed(B: int, horizon: float, repeat: int) -> None:
     single(), batch(1)()  # compile or load both
     print(f"Case 2, AFoFxNTSM, AKB PUMA, {horizon:g} s at dt = control_dt = 1e-4 "
           f"({steps} steps a run), B = {B}")  # fmt: skip
-    print("| repeat | simulate (s/run) | batch, 1 thread (s/run) | per-core ratio | "
-          f"batch, {threads} threads (s/run) |")  # fmt: skip
+    print("| repeat | simulate, wall / CPU (s/run) | batch 1 thread, wall / CPU (s/run) | "
+          f"per-core ratio, wall / CPU | batch {threads} threads, wall (s/run) |")  # fmt: skip
     print("|---|---|---|---|---|")
-    ratios = []
+    walls, cpus = [], []
     for r in range(repeat):
-        t1 = timed(single)
-        tb = timed(batch(1)) / B
-        tt = timed(batch(threads)) / B
-        ratios.append(t1 / tb)
-        print(f"| {r + 1} | {t1:.4f} | {tb:.4f} | {t1 / tb:.2f} | {tt:.4f} |")
-    print(f"per-core run-steps/s: simulate {steps / t1:.3g}, batch {steps / tb:.3g}; "
-          f"ratio median {np.median(ratios):.2f} (target >= 3)")  # fmt: skip
+        w1, c1 = timed(single)
+        wb, cb = (x / B for x in timed(batch(1)))
+        wt = timed(batch(threads))[0] / B
+        walls.append(w1 / wb)
+        cpus.append(c1 / cb)
+        print(f"| {r + 1} | {w1:.4f} / {c1:.4f} | {wb:.4f} / {cb:.4f} | "
+              f"{w1 / wb:.2f} / {c1 / cb:.2f} | {wt:.4f} |")  # fmt: skip
+    print(f"per-core run-steps/s (CPU time): simulate {steps / c1:.3g}, batch {steps / cb:.3g}; "
+          f"ratio median, wall {np.median(walls):.2f}, CPU {np.median(cpus):.2f} "
+          "(target >= 3)")  # fmt: skip
 
 
 def memory(B: int) -> None:
