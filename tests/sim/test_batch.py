@@ -97,7 +97,7 @@ def test_batch_sizes_one_and_not_a_multiple_of_the_vector_width(B):
         assert_same_run(batch, b, single(ROBOT, ctrls[b], SC), T_W, trace=b == B - 1)
 
 
-def test_a_run_is_the_same_whatever_the_batch_around_it():
+def test_a_run_is_the_same_whatever_the_batch_around_it(monkeypatch):
     ctrls = [CTRL.replace(alpha=0.6 + 0.05 * b) for b in range(6)]
     drives = [Drive(noise=(1e-4, 1e-3), seed=b) for b in range(6)]
     whole = simulate_batch(ROBOT, ctrls, SC, drives=drives, t_w=T_W, threads=2)
@@ -105,6 +105,11 @@ def test_a_run_is_the_same_whatever_the_batch_around_it():
         again = simulate_batch(ROBOT, ctrls, SC, drives=drives, t_w=T_W, threads=threads)
         np.testing.assert_array_equal(again.rms, whole.rms)
         np.testing.assert_array_equal(again.q, whole.q)
+    monkeypatch.setattr("fosmc.sim.batch.STEPS_PER_CALL", 1)  # one run a compiled call
+    for threads in (1, 2):
+        again = simulate_batch(ROBOT, ctrls, SC, drives=drives, t_w=T_W, threads=threads)
+        np.testing.assert_array_equal(again.chattering, whole.chattering)
+        np.testing.assert_array_equal(again.qd, whole.qd)
     for b in (0, 3, 5):
         alone = simulate_batch(ROBOT, ctrls[b], SC, drives=drives[b], t_w=T_W)
         assert alone.summary(0) == whole.summary(b)

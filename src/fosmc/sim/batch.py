@@ -166,21 +166,30 @@ def _threads(threads: int | None, B: int) -> int:
     return check_int("threads", threads, 1, None)
 
 
-def _spread(run, args: tuple, B: int, threads: int) -> None:
+STEPS_PER_CALL = 2_000_000  # run-steps of one compiled call: about 2 s, then Ctrl-C is seen
+
+
+def _spread(run, args: tuple, B: int, threads: int, n_steps: int) -> None:
     """Run ``run(*args, lo, hi)`` over chunks of the B runs on ``threads`` threads.
 
     The compiled loop releases the GIL; the chunks are a few times more than
-    the threads, so that a thread whose runs diverged early takes another.
-    Each run is seeded on its own, so the chunks do not change any result.
+    the threads, so that a thread whose runs diverged early takes another, and
+    hold at most :data:`STEPS_PER_CALL` run-steps (or one run), so that a
+    Ctrl-C ends the batch after the chunks in flight. Each run is seeded on its
+    own, so the chunks do not change any result.
     """
-    if threads == 1:
-        run(*args, 0, B)
-        return
-    size = max(1, -(-B // (4 * threads)))
+    size = max(1, min(-(-B // (4 * threads)), STEPS_PER_CALL // max(1, n_steps)))
     chunks = [(lo, min(B, lo + size)) for lo in range(0, B, size)]
-    with ThreadPoolExecutor(max_workers=threads) as pool:
+    if threads == 1:
+        for lo, hi in chunks:
+            run(*args, lo, hi)
+        return
+    pool = ThreadPoolExecutor(max_workers=threads)
+    try:
         for f in [pool.submit(run, *args, lo, hi) for lo, hi in chunks]:
             f.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _check_memory(B: int, n: int, n_steps: int, traced: int, loops: list) -> None:
@@ -356,7 +365,7 @@ def simulate_batch(
                          first.scenario.reference, first.scenario.external, layout)  # fmt: skip
     args = (bm, tpl.Timing(first.dt, first.ratio, n_steps), btpl.Windows(t_w, settle), bd, G, C,
             LC, S, LS, AD, acc, tr, slots, ws, status, kdiv)  # fmt: skip
-    _spread(run, args, B, threads)
+    _spread(run, args, B, threads, n_steps)
     traces = {}
     for j, b in enumerate(trace):
         if status[b] == tpl.OK:
