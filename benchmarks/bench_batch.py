@@ -15,8 +15,9 @@ alternating, ``--repeat`` times:
 Then the memory of a B = 1024 metrics-only batch (tracemalloc's peak over the
 call, which counts NumPy's arrays; it does not grow with the horizon), whether
 LLVM vectorised the batch loop (packed AVX instructions in ``run_batch``'s
-assembly, against the single-run loop's), (``--asm``), and with ``--cold`` the compile
-time of each loop in a fresh process with an empty loop cache.
+assembly, against the single-run loop's; ``--asm``), a prototype of the
+plant's arithmetic with the batch innermost (``--lanes``), and with ``--cold``
+the compile time of each loop in a fresh process with an empty loop cache.
 
 Measured on the shared 2-core development machine (AMD EPYC, AVX-512), on
 2026-12-21, load average 2.5-4: per-core ratio 0.99-1.31 over two runs of
@@ -161,6 +162,85 @@ def asm_in_child() -> None:
     print(out.rstrip())
 
 
+LANES = """
+import json, sys, time
+import llvmlite.binding as llvm
+if sys.argv[1] == "scalar":
+    llvm.set_option("", "-force-vector-width=1")  # the same code, not vectorised
+import numpy as np
+from numba import njit
+from fosmc.robots import Puma560
+from fosmc.robots._linalg import solve3_entries
+
+FM = {"reassoc", "contract", "nsz"}
+
+
+@njit(fastmath=FM, inline="always")
+def entries(P, l, s2, c2, s3, c3, s23, c23):
+    # the AKB inertia of fosmc.robots._puma560_akb.mass_matrix_entries, lane l of P (37, W)
+    I1, I2, I3, I4, I5, I6 = P[0, l], P[1, l], P[2, l], P[3, l], P[4, l], P[5, l]
+    I7, I8, I9, I10, I11 = P[6, l], P[7, l], P[8, l], P[9, l], P[10, l]
+    I12, I13 = P[11, l], P[12, l]
+    I15, I16, I18, I21, I22 = P[14, l], P[15, l], P[17, l], P[20, l], P[21, l]
+    Im1, Im2, Im3 = P[23, l], P[24, l], P[25, l]
+    a11 = (Im1 + I1 + I3 * c2 * c2 + I7 * s23 * s23 + I10 * s23 * c23 + I11 * s2 * c2
+           + I21 * s23 * s23 + 2.0 * (I5 * c2 * s23 + I12 * c2 * c23 + I15 * s23 * s23
+                                      + I16 * c2 * s23 + I22 * s23 * c23))
+    a12 = I4 * s2 + I8 * c23 + I9 * c2 + I13 * s23 - I18 * c23
+    a13 = I8 * c23 + I13 * s23 - I18 * c23
+    a22 = Im2 + I2 + I6 + 2.0 * (I5 * s3 + I12 * c3 + I15 + I16 * s3)
+    a23 = I5 * s3 + I6 + I12 * c3 + I16 * s3 + 2.0 * I15
+    return a11, a12, a13, a22, a23, Im3 + I6 + 2.0 * I15
+
+
+@njit(fastmath=FM, error_model="numpy", _nrt=False)
+def lanes(P, T, F, OUT, reps):
+    for r in range(reps):
+        for l in range(T.shape[1]):  # the batch innermost
+            s2, c2, s3, c3 = T[0, l], T[1, l], T[2, l], T[3, l]
+            s23, c23 = s2 * c3 + c2 * s3, c2 * c3 - s2 * s3
+            a11, a12, a13, a22, a23, a33 = entries(P, l, s2, c2, s3, c3, s23, c23)
+            x0, x1, x2, ok = solve3_entries(a11, a12, a13, a22, a23, a33, F[0, l], F[1, l],
+                                            F[2, l])
+            OUT[0, l] += x0
+            OUT[1, l] += x1
+            OUT[2, l] += x2
+
+
+W, reps = 64, 20000
+P = np.ascontiguousarray(np.repeat(Puma560().kernel().params[:, None], W, axis=1))
+rng = np.random.default_rng(0)
+T, F, out = rng.normal(size=(4, W)), rng.normal(size=(3, W)), np.zeros((3, W))
+lanes(P, T, F, out, 1)
+t = time.perf_counter()
+lanes(P, T, F, np.zeros((3, W)), reps)
+ns = (time.perf_counter() - t) / reps / W * 1e9
+ir = lanes.inspect_llvm(lanes.signatures[0])
+print(json.dumps({"ns": ns, "v8": ir.count("<8 x double>"), "v4": ir.count("<4 x double>"),
+                  "out": out.tolist()}))
+"""
+
+
+def lanes() -> None:
+    """The AKB inertia and 3x3 solve on 64 lanes, batch innermost: vectorised and scalar.
+
+    The same code twice, in two processes: once as LLVM vectorises it, once
+    with LLVM's vector width forced to 1. The arithmetic of the plant in a
+    structure-of-arrays layout (parameters (37, B), state (n, B), the batch
+    the last, contiguous index), with the sines and cosines given.
+    """
+    runs = {}
+    for mode in ("vector", "scalar"):
+        out = subprocess.run([sys.executable, "-c", LANES, mode], capture_output=True, text=True,
+                             check=True).stdout  # fmt: skip
+        runs[mode] = __import__("json").loads(out.strip().splitlines()[-1])
+    v, s = runs["vector"], runs["scalar"]
+    print(f"AKB inertia + solve, 64 lanes: vectorised {v['ns']:.2f} ns a lane "
+          f"(<8 x double>: {v['v8']}, <4 x double>: {v['v4']}), forced scalar {s['ns']:.2f} ns "
+          f"(<8 x double>: {s['v8']}); {s['ns'] / v['ns']:.1f}x; the results bitwise equal: "
+          f"{v['out'] == s['out']}")  # fmt: skip
+
+
 def cold() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         env = {**os.environ, "FOSMC_CACHE_DIR": tmp}
@@ -178,6 +258,8 @@ def main() -> None:
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--cold", action="store_true", help="also time the compiles, cold")
     p.add_argument("--asm", action="store_true", help="also count packed AVX instructions")
+    p.add_argument("--lanes", action="store_true",
+                   help="also time the plant's arithmetic with the batch innermost")  # fmt: skip
     a = p.parse_args()
     if a.quick:
         a.horizon, a.B, a.repeat = 0.2, 16, 1
@@ -185,6 +267,8 @@ def main() -> None:
     memory(64 if a.quick else 1024)
     if a.asm:
         asm_in_child()
+    if a.lanes:
+        lanes()
     if a.cold:
         cold()
 
