@@ -163,3 +163,16 @@ def test_info_and_clear(tmp_path):
     done = cache.clear(tmp_path)
     assert (done.folders, done.loops, done.size, done.errors) == (1, 1, 100, [])
     assert [p.name for p in tmp_path.iterdir()] == ["keep.txt"]
+
+
+def test_the_cache_counts_and_clears_batch_loops_too(tmp_path):
+    """`fosmc cache` names every generated loop: single runs and batches, no other file."""
+    d = tmp_path / "cache"
+    (d / "loops-k1").mkdir(parents=True)
+    (d / "loops-k2").mkdir()
+    for name in ("loops-k1/fosmc_loop_a_1.py", "loops-k1/fosmc_batch_a_2.py",
+                 "loops-k2/fosmc_batch_b_3.py", "loops-k2/notes.txt"):  # fmt: skip
+        (d / name).write_text("x = 1\n")
+    assert _cache_files.folder_info(d).loops == 3
+    done = _cache_files.clear_folder(d)
+    assert (done.folders, done.loops, done.errors) == (2, 3, [])

@@ -155,9 +155,14 @@ def folder_info(directory: Path | None) -> CacheInfo:
     directory = Path(directory)
     if not directory.is_dir():
         return CacheInfo(directory, 0, 0, unsafe(directory) if directory.exists() else None)
-    loops = len(list(directory.glob("loops-*/fosmc_loop_*.py")))
+    loops = sum(_generated(d) for d in directory.glob("loops-*") if not d.is_symlink())
     size = sum(bytes_under(d) for d in directory.glob("loops-*") if not d.is_symlink())
     return CacheInfo(directory, loops, size, unsafe(directory))
+
+
+def _generated(folder: Path) -> int:
+    """The generated loops in a ``loops-*`` folder: single runs and batches."""
+    return sum(len(list(folder.glob(p))) for p in ("fosmc_loop_*.py", "fosmc_batch_*.py"))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -197,7 +202,7 @@ def clear_folder(directory: Path | None) -> Cleared:
         return Cleared(0, 0, 0, errors)
     directory = Path(directory)
     for sub in sorted(directory.glob("loops-*")):
-        n = 0 if sub.is_symlink() else len(list(sub.glob("fosmc_loop_*.py")))
+        n = 0 if sub.is_symlink() else _generated(sub)
         b = 0 if sub.is_symlink() else bytes_under(sub)
         failed = remove_tree(sub)
         if failed:
