@@ -247,9 +247,10 @@ def _map_pool(fn: Callable, tasks: Sequence[tuple], done: Callable[[Any], None],
     except BaseException as exc:
         with cleanup_shielded():
             procs = list((getattr(pool, "_processes", None) or {}).values())
+            manager = getattr(pool, "_executor_manager_thread", None)  # shutdown drops it
             pool.shutdown(wait=False, cancel_futures=True)
             stop_processes(procs)
-            _forget_manager(pool)
+            _forget_manager(manager)
         if isinstance(exc, BrokenProcessPool):
             raise RuntimeError(f"a worker process died ({exc}); the finished runs are saved: "
                                "run the same command to resume") from None  # fmt: skip
@@ -257,25 +258,27 @@ def _map_pool(fn: Callable, tasks: Sequence[tuple], done: Callable[[Any], None],
     pool.shutdown(wait=True)
 
 
-def _forget_manager(pool: Any) -> None:
-    """Let a stopped pool's manager thread end, and keep Python's exit hook from waking it.
+def _forget_manager(thread: threading.Thread | None) -> None:
+    """Take a stopped pool's manager thread off Python's exit hook, and let it end.
 
     Once its workers are killed the manager thread closes its wake-up pipe; Python
     3.11's exit hook (``concurrent.futures.process._python_exit``) still writes to
-    every manager's pipe, and printed "Exception ignored in: <module 'threading'>
-    ... OSError: [Errno 9] Bad file descriptor" after the command's one line (seen
-    in 2 of 5 interrupted reproductions). Private names, so every step may fail
-    quietly: the worst case is that message.
+    every registered manager's pipe, and printed "Exception ignored in: <module
+    'threading'> ... OSError: [Errno 9] Bad file descriptor" after the command's
+    one line (2 of 5 interrupted reproductions; once in CI beside CPU hogs). The
+    thread needs no wake-up: it sees its workers' deaths through
+    their sentinels and ends, so it is taken off the hook first, then joined.
+    Private names, so every step may fail quietly: the worst case is that message.
+    The thread is read before ``shutdown``, which sets the pool's attribute to None.
     """
-    thread = getattr(pool, "_executor_manager_thread", None)
     if thread is None:
         return
     with contextlib.suppress(Exception):
-        thread.join(2.0)
-        if not thread.is_alive():
-            from concurrent.futures import process
+        from concurrent.futures import process
 
-            process._threads_wakeups.pop(thread, None)
+        process._threads_wakeups.pop(thread, None)
+    with contextlib.suppress(Exception):
+        thread.join(2.0)
 
 
 def _map_dask(fn: Callable, tasks: Sequence[tuple], done: Callable[[Any], None],
