@@ -150,3 +150,36 @@ def test_a_closed_stdout_ends_quietly():
     r = subprocess.run(["bash", "-c", line], capture_output=True, text=True,
                        timeout=120 * SLOW, check=False)  # fmt: skip
     assert r.stdout.count("\n") == 1 and r.stderr == "", r.stderr
+
+
+_BIG_RESULTS = """
+import time
+from fosmc.experiments.runs import executors
+
+def big(i):  # a result of many pipe-fulls: the second worker is killed while it sends it
+    time.sleep(0.05 * (i % 2))
+    return b"x" * (300 * 2**20)
+
+def interrupt(result):
+    raise KeyboardInterrupt
+
+try:
+    executors._map_pool(big, [(i,) for i in range(6)], interrupt, 2)
+except KeyboardInterrupt:
+    print("interrupted", flush=True)
+"""
+
+
+def test_a_worker_killed_while_it_sends_a_result_does_not_hold_the_exit(tmp_path):
+    """The pool's manager thread, left reading half a message, once held the exit for ever.
+
+    Without the fix in ``executors._forget_manager`` this process hung 3 of 3 times.
+    """
+    import sys
+
+    script = write(tmp_path, _BIG_RESULTS, "big.py")
+    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)  # fmt: skip
+    out, err = finish(proc, 60)  # killed, reaped and TimeoutExpired raised if it hangs
+    assert proc.returncode == 0, err
+    assert out == "interrupted\n" and err == ""

@@ -219,9 +219,10 @@ def test_ctrl_c_stops_within_two_seconds_and_leaves_the_folder(tmp_path):
     os.killpg(proc.pid, signal.SIGINT)
     try:
         _, err = proc.communicate(timeout=10)
-    finally:
+    finally:  # a hang fails this test alone: the process is reaped and its pipe closed here
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
     elapsed = time.monotonic() - t0
     assert proc.returncode == 130, err
     assert elapsed < 2.0, elapsed

@@ -248,9 +248,10 @@ def _map_pool(fn: Callable, tasks: Sequence[tuple], done: Callable[[Any], None],
         with cleanup_shielded():
             procs = list((getattr(pool, "_processes", None) or {}).values())
             manager = getattr(pool, "_executor_manager_thread", None)  # shutdown drops it
+            results = getattr(pool, "_result_queue", None)
             pool.shutdown(wait=False, cancel_futures=True)
             stop_processes(procs)
-            _forget_manager(manager)
+            _forget_manager(manager, results)
         if isinstance(exc, BrokenProcessPool):
             raise RuntimeError(f"a worker process died ({exc}); the finished runs are saved: "
                                "run the same command to resume") from None  # fmt: skip
@@ -258,18 +259,36 @@ def _map_pool(fn: Callable, tasks: Sequence[tuple], done: Callable[[Any], None],
     pool.shutdown(wait=True)
 
 
-def _forget_manager(thread: threading.Thread | None) -> None:
-    """Take a stopped pool's manager thread off Python's exit hook, and let it end.
+def _forget_manager(thread: threading.Thread | None, results: Any = None) -> None:
+    """Let a stopped pool's manager thread end, and take it off Python's exit hook.
 
-    Once its workers are killed the manager thread closes its wake-up pipe; Python
-    3.11's exit hook (``concurrent.futures.process._python_exit``) still writes to
-    every registered manager's pipe, and printed "Exception ignored in: <module
-    'threading'> ... OSError: [Errno 9] Bad file descriptor" after the command's
-    one line (2 of 5 interrupted reproductions; once in CI beside CPU hogs). The
-    thread needs no wake-up: it sees its workers' deaths through
-    their sentinels and ends, so it is taken off the hook first, then joined.
-    Private names, so every step may fail quietly: the worst case is that message.
-    The thread is read before ``shutdown``, which sets the pool's attribute to None.
+    Two things kept an interrupted command from ending, or made it print more than its
+    one line, both after its workers were killed:
+
+    - A worker killed while it was sending a result (a run's arrays: megabytes, many
+      pipe-fulls) leaves the manager thread in ``recv`` of a message that never comes
+      whole; this process holds the result pipe's write end too, so no end of file
+      comes either, and the interpreter waited for the (non-daemon) thread at exit for
+      ever (once in CI: the line printed, then no exit; reproduced with two workers
+      returning 300 MB each, 3 of 3 hung). Our write end is closed here: with the
+      workers dead, the read ends with ``EOFError`` and the thread ends as for a
+      broken pool.
+    - Python 3.11's exit hook (``concurrent.futures.process._python_exit``) writes to
+      every registered manager's wake-up pipe, which the ended manager has closed; it
+      printed "Exception ignored in: <module 'threading'> ... OSError: [Errno 9] Bad
+      file descriptor" (2 of 5 interrupted reproductions; once in CI beside CPU hogs).
+      The thread needs no wake-up (it sees its workers' deaths through their
+      sentinels), so it is taken off the hook, then joined.
+
+    The thread and the queue are read before ``shutdown``, which sets the pool's
+    attributes to None. Private names, so every step may fail quietly.
+
+    Parameters
+    ----------
+    thread : threading.Thread or None
+        The pool's ``_executor_manager_thread``.
+    results : multiprocessing.queues.SimpleQueue, optional
+        The pool's ``_result_queue``.
     """
     if thread is None:
         return
@@ -277,6 +296,9 @@ def _forget_manager(thread: threading.Thread | None) -> None:
         from concurrent.futures import process
 
         process._threads_wakeups.pop(thread, None)
+    if results is not None:
+        with contextlib.suppress(Exception):
+            results._writer.close()
     with contextlib.suppress(Exception):
         thread.join(2.0)
 
