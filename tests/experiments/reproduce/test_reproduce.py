@@ -254,6 +254,48 @@ def _numbers(runs) -> tuple:
     return (runs.base_sums, runs.rerun, runs.sweeps, runs.rd, runs.ideal, runs.alias)
 
 
+# A Dask worker is another process that loads, or compiles, the loops apart from this one;
+# numbers from separately compiled code are compared to a rounding bound, not bit for bit
+# (once in CI, one steady RMS of one run of 24 under one toggle differed by 8 ulp from
+# this process's, every other number being equal). 1e-12 is 4500 ulp: far below anything
+# a report shows (4 significant digits), far above the rounding seen.
+REL = 1e-12
+
+
+def _differences(a, b, where: str = "") -> list[str]:
+    """Where two nested results differ: floats beyond ``REL``, anything else at all."""
+    import dataclasses
+
+    if dataclasses.is_dataclass(a) and not isinstance(a, type):
+        if type(a) is not type(b):
+            return [f"{where}: {type(a).__name__} != {type(b).__name__}"]
+        return [d for f in dataclasses.fields(a)
+                for d in _differences(getattr(a, f.name), getattr(b, f.name),
+                                      f"{where}.{f.name}")]  # fmt: skip
+    if isinstance(a, dict) and isinstance(b, dict):
+        if set(a) != set(b):
+            return [f"{where}: keys {sorted(map(str, set(a) ^ set(b)))}"]
+        return [d for k in a for d in _differences(a[k], b[k], f"{where}[{k!r}]")]
+    if isinstance(a, (list, tuple, np.ndarray)) and isinstance(b, (list, tuple, np.ndarray)):
+        if len(a) != len(b):
+            return [f"{where}: length {len(a)} != {len(b)}"]
+        return [d for i, (x, y) in enumerate(zip(a, b, strict=True))
+                for d in _differences(x, y, f"{where}[{i}]")]  # fmt: skip
+    if isinstance(a, (float, np.floating)) and isinstance(b, (float, np.floating)):
+        same = (math.isnan(a) and math.isnan(b)) or a == b or math.isclose(a, b, rel_tol=REL)
+        return [] if same else [f"{where}: {a!r} != {b!r}"]
+    return [] if a == b else [f"{where}: {a!r} != {b!r}"]
+
+
+def test_the_comparison_of_results_sees_a_difference():
+    a = {"x": [1.0, 2.0, {"y": float("inf")}], "s": "ok"}
+    assert _differences(a, {"x": [1.0, 2.0 * (1 + 1e-14), {"y": float("inf")}], "s": "ok"}) == []
+    assert _differences(a, {"x": [1.0, 2.0 * (1 + 1e-9), {"y": float("inf")}], "s": "ok"})
+    assert _differences(a, {"x": [1.0, 2.0, {"y": 1.0}], "s": "ok"})
+    assert _differences(a, {"x": [1.0, 2.0, {"y": float("inf")}], "s": "no"})
+    assert _differences(a, {"x": [1.0, 2.0], "s": "ok"})
+
+
 @pytest.fixture(scope="module")
 def tiny_serial():
     from fosmc.experiments.reproduce.runs import run_all
@@ -264,7 +306,7 @@ def tiny_serial():
 @pytest.mark.slow  # 20-40 s: a Dask LocalCluster starts; in .ci/run's slow step
 @pytest.mark.parametrize("scheduler, workers", [(None, 1), ("local", 1)])
 def test_the_numbers_do_not_depend_on_the_executor(tiny_serial, scheduler, workers):
-    """This process, a pool of two, a Dask LocalCluster of two: the same numbers, bit for bit."""
+    """This process, a pool of two, a Dask LocalCluster of two: the same numbers, to rounding."""
     import dataclasses
 
     pytest.importorskip("distributed") if scheduler == "local" else None
@@ -273,8 +315,8 @@ def test_the_numbers_do_not_depend_on_the_executor(tiny_serial, scheduler, worke
     st = dataclasses.replace(TINY, workers=workers, scheduler=scheduler)
     got = run_all(st, lambda label: None)
     assert len(tiny_serial.rerun) > 3 and len(tiny_serial.sweeps) == 3
-    assert _numbers(got) == _numbers(tiny_serial)
+    assert _differences(_numbers(got), _numbers(tiny_serial)) == []
     assert sorted(got.kept) == sorted(tiny_serial.kept) and got.kept
     for name, res in tiny_serial.kept.items():
-        np.testing.assert_array_equal(got.kept[name].q, res.q)
-        np.testing.assert_array_equal(got.kept[name].tau, res.tau)
+        np.testing.assert_allclose(got.kept[name].q, res.q, rtol=REL, atol=0)
+        np.testing.assert_allclose(got.kept[name].tau, res.tau, rtol=REL, atol=0)
