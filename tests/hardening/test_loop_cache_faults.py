@@ -105,6 +105,7 @@ print(json.dumps({"hits": sum(loop.stats.cache_hits.values()), "q": r.q[-1].toli
 
 def _child(cache) -> tuple[dict, str]:
     env = {**os.environ, "FOSMC_CACHE_DIR": str(cache)}
+    env.pop("NUMBA_CACHE_DIR", None)  # it would move the loop's .nbi/.nbc out of ``cache``
     r = subprocess.run([sys.executable, "-c", CHILD], env=env, capture_output=True, text=True,
                        timeout=300, check=False)  # fmt: skip
     assert r.returncode == 0, r.stderr
