@@ -9,15 +9,12 @@ script. These tests rerun both into a temporary folder (the reproduce: about
 warm on 2 cores; so they are ``slow``, and ``.ci/run`` runs them in its slow
 step) and compare the pages with the committed ones, dates aside.
 
-The findings page is compared word for word, and number for number to a stated
-rounding bound (:data:`REL`), on the platform that made the committed pages (the
+Byte for byte only on the platform that made the committed pages (the
 fingerprint of ``fosmc.sim.platform.compile_platform`` that the page's first
-line records): even there, a fresh clone's empty caches give loops that round
-differently. The realism page, whose noise-driven chattering carries that
-rounding into its 2nd digit and into one verdict, and every page made on
-another CPU target (measured in ``docs/speed.md``, "Reproducibility and
-rounding"), are compared by their structure: every section heading and every
-table's header row. Figures are compared by name only.
+line records): on another CPU target the chattering loops round differently
+and single numbers move (measured in ``docs/speed.md``, "Reproducibility and
+rounding"), so there the pages are compared by their structure, every section
+heading and every table's header row. Figures are compared by name only.
 
 The pages are made from the studies' JSON alone: from copies of the two
 folders that hold only their JSON files and figures (no ``.md``, ``.html`` or
@@ -30,7 +27,6 @@ from __future__ import annotations
 
 import itertools
 import json
-import math
 import re
 import shutil
 import subprocess
@@ -66,64 +62,14 @@ def _structure(text: str) -> list[str]:
     return DATE.sub("DATE", "\n".join(heads + tables)).splitlines()
 
 
-NUMBER = re.compile(r"(?<![\w.])[-+]?(?:\d+\.?\d*|\.\d+)(?:e[-+]?\d+)?(?![\w.])")
-
-# How far a number of a page may move with rounding alone, on the platform that made it.
-# With the same caches, a run is the same from one process to the next; with empty caches
-# (a fresh clone) the loops can round differently, under fast-math (the cause is not pinned
-# down; most likely which kernels numba links from its disk cache and which it compiles
-# into the loop afresh, and in what order). The ideal arm carries that to the 4th digit
-# of ATDENTSM's steady chattering at most (9.276 against 9.277, measured in 2 fresh clones
-# against this checkout); the realism study's noise-driven chattering carries it to the
-# 2nd digit and beyond, and can flip a verdict: the --quick study made with this
-# checkout's caches and with empty ones differs in 1896 numbers (up to 27 % for a steady
-# chattering, 14 % for a steady RMS) and in one verdict (Case 2's drift of the adaptive
-# estimates at 200 Hz control: "fails", 21.5 % growth, against "holds", 0 %); two runs
-# with the same caches are equal number for number. So the realism page is compared by
-# its structure only, here as elsewhere (docs/speed.md, "Reproducibility and rounding").
-# On the findings page, words, verdicts and every cell other than a number must be equal.
-REL = {"docs/findings.md": 2e-3}
-
-
-def _skeleton(line: str) -> tuple[str, list[float]]:
-    """A line with its numbers taken out (``#`` in their place), and the numbers."""
-    return NUMBER.sub("#", line), [float(x) for x in NUMBER.findall(line)]
-
-
-def _moved(fresh: str, committed: str, rel: float) -> list[str]:
-    """The lines of two pages that differ in words, or in a number by more than ``rel``."""
-    a, b = _masked(fresh), _masked(committed)
-    if len(a) != len(b):
-        return [f"{len(a)} lines against {len(b)}"]
-    out = []
-    for i, (x, y) in enumerate(zip(a, b, strict=True)):
-        (sx, nx), (sy, ny) = _skeleton(x), _skeleton(y)
-        close = all(math.isclose(u, v, rel_tol=rel, abs_tol=0.0) for u, v in zip(nx, ny))
-        if sx != sy or len(nx) != len(ny) or not close:
-            out.append(f"line {i + 1}: {x!r} != {y!r}")
-    return out
-
-
 def _same_page(fresh: str, committed: str, what: str) -> None:
-    """The fresh page is the committed one: to rounding here (:data:`REL`), else in structure."""
+    """The fresh page equals the committed one: byte for byte here, in structure elsewhere."""
     hint = f"{what} is stale: rerun the studies and tools/make_findings.py, and commit the pages"
-    if _made_here(committed) and what in REL:
-        moved = _moved(fresh, committed, REL[what])
-        assert not moved, hint + "\n" + "\n".join(moved[:20])
+    if _made_here(committed):
+        assert _masked(fresh) == _masked(committed), hint
     else:
         assert _structure(fresh) == _structure(committed), hint
     assert len(_structure(committed)) > 10  # the pages have their sections and tables
-
-
-def test_a_page_compared_to_rounding_still_sees_a_change():
-    page = "| C2 AFoFxNTSM | 0.00143 [0.00121–0.00155] | 167 | no (0/8) |\nRMS 2.3e+04 N m/s"
-    assert _moved(page, page.replace("167", "164"), 0.1) == []
-    assert _moved(page, page.replace("167", "140"), 0.1)  # a number moved beyond the bound
-    assert _moved(page, page.replace("2.3e+04", "2.3e+03"), 0.1)
-    assert _moved(page, page.replace("no (0/8)", "yes (8/8)"), 0.1)  # a verdict
-    assert _moved(page, page.replace("| 167 |", "| diverged |"), 0.1)
-    assert _moved(page, page + "\nmore", 0.1)
-    assert _moved("run 2026-12-21: 3", "run 2026-11-02: 3", 0.0) == []  # dates aside
 
 
 def _headline(readme: str) -> str:
@@ -185,8 +131,7 @@ def test_the_findings_page_is_what_a_fresh_full_run_generates(reproduced, tmp_pa
     _same_page(fresh, committed, "docs/findings.md")
     new, old = readme.read_text(encoding="utf-8"), (ROOT / "README.md").read_text("utf-8")
     if _made_here(committed):
-        moved = _moved(_headline(new), _headline(old), REL["docs/findings.md"])
-        assert not moved, "README's table is stale\n" + "\n".join(moved)
+        assert _masked(_headline(new)) == _masked(_headline(old)), "README's table is stale"
     shown = set(re.findall(r"figures/([\w.-]+\.png)", fresh))
     assert shown and all((ROOT / "docs" / "figures" / name).is_file() for name in shown)
 

@@ -636,11 +636,7 @@ peak torque, a settling time, one adaptive gain's late growth) moved by far
 more than their printed digits. The measured spread, the two verdict cells
 that flip and how to repeat the check are in
 [Speed: reproducibility and rounding](speed.md#reproducibility-and-rounding).
-Even on this CPU the study is the same to the bit only with the same caches:
-from empty ones (a fresh clone), no run's status changes, but the numbers move
-(median 3.5e-4, 90th percentile 3.6 %) and one verdict cell flips, the 200 Hz
-row of the adaptive estimates' drift. A verdict here that rests on one such
-number is only as firm as that number.
+A verdict here that rests on one such number is only as firm as that number.
 
 ## The study's report, in full
 {full}
