@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 
 from ..sim import Sensor
+from ..sim.normal import NO_SPARE, standard_normal
 
 __all__ = ["ENGINES", "PlantModel"]
 
@@ -73,11 +74,6 @@ def _stepper(fwd, mb, ext):
 @njit
 def _seed(seed):
     np.random.seed(seed)  # noqa: NPY002 - numba's generator, the one fosmc.simulate draws from
-
-
-@njit
-def _normal():
-    return np.random.standard_normal()  # noqa: NPY002
 
 
 class PlantModel:
@@ -187,6 +183,7 @@ class PlantModel:
         self._qm_prev = np.zeros(self.n_dof)
         self._vf = np.zeros(self.n_dof)
         _seed(self.seed)
+        self._spare = NO_SPARE  # the normal draws' spare (fosmc.sim.normal), cleared by a seed
         if self.engine == "mujoco":
             self._d = self._mj.MjData(self._m)
             self._d.qpos[:], self._d.qvel[:] = self.q, self.qd
@@ -213,8 +210,15 @@ class PlantModel:
         qm, qdm = np.empty(n), np.empty(n)
         period = self.control_dt
         for i in range(n):  # the order of fosmc.simulate's draws: q then q̇, joint by joint
-            nq = noise[0] * _normal() if noise[0] > 0 else 0.0
-            nv = noise[1] * _normal() if noise[1] > 0 else 0.0
+            nq, nv = 0.0, 0.0
+            if noise[0] > 0:
+                z, has_spare, spare = standard_normal(*self._spare)
+                self._spare = (has_spare, spare)
+                nq = noise[0] * z
+            if noise[1] > 0:
+                z, has_spare, spare = standard_normal(*self._spare)
+                self._spare = (has_spare, spare)
+                nv = noise[1] * z
             qi = self.q[i]
             if res[i] > 0.0:
                 qi = res[i] * np.floor(qi / res[i] + 0.5)

@@ -30,6 +30,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ._template import NONFINITE, OK, Q_BOUND, TAU_BOUND, TickState
+from .normal import NO_SPARE, standard_normal
 
 # The kernels bound by the generated module (fosmc.sim._batch_bind).
 _accel = _tick = None
@@ -128,6 +129,7 @@ def run_one(models, start, timing, act, bounds, sensing, ctrl, win, acc, trace, 
     gains, ops, adapt = ctrl.gains, ctrl.ops, ctrl.adapt
     pp, ep = models.plant, models.external
     np.random.seed(sensing.seed)  # noqa: NPY002 - numba's RNG is per thread: one run at a time
+    has_spare, spare = NO_SPARE  # numba's seed clears its spare; ours is here
     q, qd, tau, s = ws.q, ws.qd, ws.tau, ws.s
     qr, qdr, qddr = ws.qr, ws.qdr, ws.qddr
     h, tx, hn, qm, qdm, qt, qdt = ws.h, ws.tx, ws.hn, ws.qm, ws.qdm, ws.qt, ws.qdt
@@ -147,8 +149,13 @@ def run_one(models, start, timing, act, bounds, sensing, ctrl, win, acc, trace, 
         if wait < 0 and k < n_steps:
             wait = ratio - 1
             for i in range(n):  # measurement: encoder, seeded noise, velocity
-                nq = noise[0] * np.random.standard_normal() if noise[0] > 0 else 0.0  # noqa: NPY002
-                nv = noise[1] * np.random.standard_normal() if noise[1] > 0 else 0.0  # noqa: NPY002
+                nq, nv = 0.0, 0.0  # the draws of fosmc.sim.normal: q then q̇, joint by joint
+                if noise[0] > 0:
+                    z, has_spare, spare = standard_normal(has_spare, spare)
+                    nq = noise[0] * z
+                if noise[1] > 0:
+                    z, has_spare, spare = standard_normal(has_spare, spare)
+                    nv = noise[1] * z
                 qi = q[i]
                 if res[i] > 0.0:
                     qi = res[i] * np.floor(qi / res[i] + 0.5)

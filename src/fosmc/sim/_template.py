@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit
 
 from ..fractional.compiled import FASTMATH
+from .normal import NO_SPARE, standard_normal
 from .tick import BAD_COMMAND, BAD_SHAPE, BAD_STATE, BAD_VALUE, OK, TickState
 
 NONFINITE, Q_BOUND, TAU_BOUND = 1, 2, 3
@@ -240,6 +241,7 @@ def run_loop(models, start, timing, act, bounds, sensing, ctrl, out, ws):
     pp, ep = models.plant, models.external
     T, Q, QD, QR, TAU, S, A = out.T, out.Q, out.QD, out.QR, out.TAU, out.S, out.A
     np.random.seed(sensing.seed)  # noqa: NPY002 - numba: the legacy API is its compiled RNG
+    has_spare, spare = NO_SPARE  # numba's seed clears its spare; ours is here
     q, qd, tau, s = ws.q, ws.qd, ws.tau, ws.s
     qr, qdr, qddr = ws.qr, ws.qdr, ws.qddr
     h, tx, hn, qm, qdm, qt, qdt = ws.h, ws.tx, ws.hn, ws.qm, ws.qdm, ws.qt, ws.qdt
@@ -259,8 +261,13 @@ def run_loop(models, start, timing, act, bounds, sensing, ctrl, out, ws):
         if wait < 0 and k < n_steps:
             wait = ratio - 1
             for i in range(n):  # measurement: encoder, seeded noise, velocity
-                nq = noise[0] * np.random.standard_normal() if noise[0] > 0 else 0.0  # noqa: NPY002
-                nv = noise[1] * np.random.standard_normal() if noise[1] > 0 else 0.0  # noqa: NPY002
+                nq, nv = 0.0, 0.0  # the draws of fosmc.sim.normal: q then q̇, joint by joint
+                if noise[0] > 0:
+                    z, has_spare, spare = standard_normal(has_spare, spare)
+                    nq = noise[0] * z
+                if noise[1] > 0:
+                    z, has_spare, spare = standard_normal(has_spare, spare)
+                    nv = noise[1] * z
                 qi = q[i]
                 if res[i] > 0.0:
                     qi = res[i] * np.floor(qi / res[i] + 0.5)
