@@ -2,6 +2,7 @@
 
 import argparse
 import json
+import os
 
 import numpy as np
 import pytest
@@ -162,3 +163,17 @@ def test_a_dask_cluster_gives_the_tables_of_the_pool(tmp_path):
     b = json.loads((tmp_path / "dask" / "realism.json").read_text())
     a.pop("date", None), b.pop("date", None)
     assert a == b
+
+
+def test_a_study_killed_while_replacing_its_folder_resumes_from_it(tmp_path, counted):
+    out = tmp_path / "study"
+    small = RealismSettings.quick(conditions=("ideal",), entries=ENTRIES, horizon=1.5)
+    run_study(out, small, scheduler="serial")
+    assert len(counted) == 2
+    aside = tmp_path / ".study.old-abcd1234"  # where fosmc._io.swap_in's first rename puts it
+    aside.mkdir()
+    os.rename(out, aside / "previous")  # killed before the second rename
+    with pytest.warns(UserWarning, match="put back"):
+        again = run_study(out, small, scheduler="serial")
+    assert again["counts"]["executed"] == 0 and len(counted) == 2  # its runs were found
+    assert (out / "realism.md").is_file() and not aside.exists()

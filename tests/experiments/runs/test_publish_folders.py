@@ -3,6 +3,7 @@
 import errno
 import json
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -11,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from fosmc import _io
-from fosmc.experiments.runs.publish import publish
+from fosmc.experiments.runs.publish import publish, restore_interrupted_swap
 
 
 def tree(folder: Path) -> dict[str, bytes]:
@@ -133,3 +134,57 @@ def test_the_old_folder_a_killed_swap_left_is_removed_next_time(tmp_path, monkey
     publish(out, lambda stage: (stage / "report.md").write_text("third"), signed)
     assert not left.exists() and (users / "MANIFEST.json").is_file()
     assert sorted(p.name for p in tmp_path.iterdir()) == [".study.old-abcd1234", "study"]
+
+
+def _killed_between_the_renames(out: Path, monkeypatch, content: str) -> Path:
+    """Publish ``content`` over ``out``, killed after ``out`` moved aside, before the new one."""
+    real = _io.os.rename
+
+    def rename(src, dst, *a, **k):
+        if Path(dst) == out:
+            raise KeyboardInterrupt  # the first rename (out -> .old/previous) is done
+        return real(src, dst, *a, **k)
+
+    monkeypatch.setattr(_io.os, "rename", rename)
+    with pytest.raises(KeyboardInterrupt):
+        publish(out, lambda stage: (stage / "report.md").write_text(content), SIGNED)
+    monkeypatch.setattr(_io.os, "rename", real)
+    assert not os.path.lexists(out)
+    (old,) = [p for p in out.parent.iterdir() if p.name.startswith(f".{out.name}.old-")]
+    return old
+
+
+SIGNED = {"producer": "fosmc", "command": "reproduce"}
+
+
+def test_a_swap_killed_between_its_renames_is_put_back_by_the_next_run(tmp_path, monkeypatch):
+    out = tmp_path / "study"
+    publish(out, lambda stage: (stage / "report.md").write_text("first"), SIGNED)
+    old = _killed_between_the_renames(out, monkeypatch, "second")
+    assert (old / "previous" / "report.md").read_text() == "first"  # aside, not lost
+    seen = []
+    with pytest.warns(UserWarning, match=r"study was put back from \.study\.old-"):
+        publish(out, lambda stage: seen.append((out / "report.md").read_text())
+                or (stage / "report.md").write_text("third"), SIGNED)  # fmt: skip
+    assert seen == ["first"]  # back in place before the new report was built
+    assert (out / "report.md").read_text() == "third"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["study"]
+
+
+def test_only_one_signed_folder_of_ours_is_put_back(tmp_path, monkeypatch):
+    out = tmp_path / "study"
+    publish(out, lambda stage: (stage / "report.md").write_text("first"), SIGNED)
+    old = _killed_between_the_renames(out, monkeypatch, "second")
+    fake = tmp_path / ".study.old-abcd1234" / "previous"  # a look-alike, not signed by fosmc
+    fake.mkdir(parents=True)
+    (fake / "MANIFEST.json").write_text('{"files": []}')
+    with pytest.warns(UserWarning, match="put back"):
+        assert restore_interrupted_swap(out) == out  # the look-alike is not a candidate
+    assert (out / "report.md").read_text() == "first" and not old.exists()
+    assert restore_interrupted_swap(out) is None  # out is there: nothing to do
+    assert (fake / "MANIFEST.json").is_file()
+    shutil.rmtree(out)
+    for name in (".study.old-aaaa1111", ".study.old-bbbb2222"):  # two candidates: ambiguous
+        (tmp_path / name / "previous").mkdir(parents=True)
+        (tmp_path / name / "previous" / "MANIFEST.json").write_text(json.dumps(SIGNED))
+    assert restore_interrupted_swap(out) is None and not os.path.lexists(out)

@@ -34,7 +34,7 @@ from ... import __version__, metrics
 from ..._io import folder_lock
 from ...sim.platform import compile_platform
 from ..runs.ownership import check_own_folder, signature
-from ..runs.publish import publish
+from ..runs.publish import publish, restore_interrupted_swap
 from ..runs.runfiles import RUN_FORMAT, check_fingerprint, digest, scan_runs
 from ..runs.runner import Executor, run_pending
 from . import conditions as cd
@@ -294,6 +294,7 @@ def run_study(
 
     st = RealismSettings() if settings is None else settings
     out = Path(out)
+    restore_interrupted_swap(out)  # its run files too, which a rerun resumes from
     check_own_folder(out, "realism", record=RECORD, subfolders=SUBFOLDERS)
     conds, ents = st.selected_conditions(), st.selected_entries()
     check_size(conds, len(ents), st.seeds, out)  # before a plan of that size is built

@@ -32,7 +32,7 @@ from ..paper.adaptation import adaptation_report
 from ..paper.fair import space as fair_space
 from ..paper.fair.figure import pareto_figure
 from ..runs.ownership import check_own_folder, signature
-from ..runs.publish import publish
+from ..runs.publish import publish, restore_interrupted_swap
 from .figures import paper_figures
 from .report import write_report
 from .runs import run_all
@@ -74,6 +74,7 @@ def reproduce(
     """
     st = ReproduceSettings() if settings is None else settings
     out = Path(out)
+    restore_interrupted_swap(out)  # a run killed while replacing it left it aside
     check_own_folder(out, "reproduce")
     manifest = {**signature("reproduce"), "fosmc": __version__, "quick": st.is_quick,
                 "platform": compile_platform()}  # fmt: skip

@@ -13,7 +13,9 @@ a power cut) leaves it behind; the next :func:`publish` beside the same
 folder removes it (:func:`remove_stale_stages`), but only if it is one of
 fosmc's: its name is ``.<out>.staging-XXXXXXXX``, it holds fosmc's marker
 file (there until the folder is in place), and the process that made it, on
-this machine, is dead.
+this machine, is dead. A study killed between the two renames leaves no
+output folder and the previous one aside; the next study of that folder puts
+it back before it looks at it (:func:`restore_interrupted_swap`).
 """
 
 from __future__ import annotations
@@ -26,13 +28,14 @@ import re
 import shutil
 import socket
 import tempfile
+import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, TypeVar
 
 from ..._io import atomic_write_text, swap_in
 
-__all__ = ["MANIFEST", "STAGE_MARKER", "publish", "remove_stale_stages"]
+__all__ = ["MANIFEST", "STAGE_MARKER", "publish", "remove_stale_stages", "restore_interrupted_swap"]
 
 MANIFEST = "MANIFEST.json"
 STAGE_MARKER = ".fosmc-staging"  # in a staging folder while it is built: who is building it
@@ -84,17 +87,72 @@ def _stale(stage: Path) -> bool:
     return who["pid"] != os.getpid() and not _alive(who["pid"])
 
 
-def _stale_old(old: Path, out: Path) -> bool:
-    """Whether ``old`` is the replaced folder of a swap killed before it removed it."""
-    if old.is_symlink() or not old.is_dir() or not out.is_dir() or out.is_symlink():
-        return False  # with no ``out``, a swap may be half-way (or was killed there): keep it
+def _signed_old(old: Path) -> bool:
+    """Whether ``old`` holds only ``previous``, a signed fosmc folder, and is this user's."""
+    if old.is_symlink() or not old.is_dir():
+        return False
     try:
         if old.stat().st_uid != os.getuid() or [p.name for p in old.iterdir()] != ["previous"]:
+            return False
+        if (old / "previous").is_symlink():
             return False
         manifest = json.loads((old / "previous" / MANIFEST).read_bytes())
     except (OSError, ValueError):
         return False
     return isinstance(manifest, dict) and manifest.get("producer") == "fosmc"
+
+
+def _stale_old(old: Path, out: Path) -> bool:
+    """Whether ``old`` is the replaced folder of a swap killed before it removed it."""
+    if not out.is_dir() or out.is_symlink():
+        return False  # with no ``out``, a swap may be half-way (or was killed there): keep it
+    return _signed_old(old)
+
+
+def _old_folders(out: Path) -> list[Path]:
+    """The folders beside ``out`` named as :func:`fosmc._io.swap_in` names a replaced one."""
+    old = re.compile(rf"\.{re.escape(out.name)}\.old-[a-z0-9_]{{8}}")
+    if not out.parent.is_dir():
+        return []
+    return [p for p in sorted(out.parent.iterdir()) if old.fullmatch(p.name)]
+
+
+def restore_interrupted_swap(out: Path) -> Path | None:
+    """Put back the folder that a swap killed between its two renames left aside.
+
+    :func:`fosmc._io.swap_in` renames ``out`` to ``.<name>.old-XXXXXXXX/previous``
+    and then the new folder to ``out``. Killed between the two, it leaves no
+    ``out`` and the previous folder aside, so that a rerun would neither show
+    nor resume from it. This renames it back, if ``out`` is absent (not even a
+    link) and exactly one folder beside it is such a replaced folder of fosmc's
+    (this user's, holding only ``previous``, whose ``MANIFEST.json`` names
+    fosmc), with a :class:`UserWarning` that says so. Anything else is left as
+    it is.
+
+    Parameters
+    ----------
+    out : Path
+        The output folder.
+
+    Returns
+    -------
+    Path or None
+        ``out`` if it was put back, else None.
+    """
+    if os.path.lexists(out):
+        return None
+    found = [p for p in _old_folders(out) if _signed_old(p)]
+    if len(found) != 1:
+        return None
+    try:
+        os.rename(found[0] / "previous", out)
+    except OSError:  # another process put it back, or finished its own swap, first
+        return None
+    with contextlib.suppress(OSError):
+        found[0].rmdir()
+    warnings.warn(f"{out} was put back from {found[0].name}/previous, where a run killed while "
+                  "replacing it had left it", UserWarning, stacklevel=2)  # fmt: skip
+    return out
 
 
 def remove_stale_stages(out: Path) -> list[Path]:
@@ -120,13 +178,12 @@ def remove_stale_stages(out: Path) -> list[Path]:
         The folders removed.
     """
     stage = re.compile(rf"\.{re.escape(out.name)}\.staging-[a-z0-9_]{{8}}")
-    old = re.compile(rf"\.{re.escape(out.name)}\.old-[a-z0-9_]{{8}}")
     removed = []
     if not out.parent.is_dir():
         return removed
+    olds = set(_old_folders(out))
     for p in sorted(out.parent.iterdir()):
-        if (stage.fullmatch(p.name) and _stale(p)) or (old.fullmatch(p.name)
-                                                       and _stale_old(p, out)):  # fmt: skip
+        if (stage.fullmatch(p.name) and _stale(p)) or (p in olds and _stale_old(p, out)):
             shutil.rmtree(p, ignore_errors=True)
             removed.append(p)
     return removed
@@ -161,6 +218,7 @@ def publish(out: Path, build: Callable[[Path], R], manifest: dict[str, Any], *,
         What ``build`` returned.
     """
     out.parent.mkdir(parents=True, exist_ok=True)
+    restore_interrupted_swap(out)
     remove_stale_stages(out)
     stage = Path(tempfile.mkdtemp(dir=out.parent, prefix=f".{out.name}.staging-"))
     try:
