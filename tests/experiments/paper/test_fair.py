@@ -227,3 +227,13 @@ def test_an_interrupted_fair_search_resumes_with_the_studies_it_finished(tmp_pat
     with pytest.raises(ConfigChangedError, match="different configuration"):
         other = fair.FairSettings(horizon=1.0, trials=3, population=2, t_w=0.5)
         fair.tune_fair(tmp_path / "a", other, cases=(2,), quiet=True)
+
+
+def test_a_search_with_no_feasible_trial_says_so(tmp_path):
+    st = fair.FairSettings(horizon=1.0, trials=2, population=2, t_w=0.5, startup_cap=1e-3)
+    with pytest.warns(UserWarning, match=r"no trial of AFoFxNTSM, ATDENTSM, FoFxNTSM in 4"):
+        files = fair.tune_fair(tmp_path, st, cases=(2,), quiet=True)
+    data = json.loads(files[2].read_text())
+    assert all(not points for points in data["fronts"].values())  # the file says it too
+    with pytest.raises(ValueError, match="fronts"):
+        fair.load_fair(2, files[2])

@@ -45,6 +45,7 @@ import datetime
 import json
 import sys
 import time
+import warnings
 from functools import partial
 from importlib import resources
 from pathlib import Path
@@ -203,6 +204,17 @@ def summarize_case(
     return out
 
 
+def _warn_empty_fronts(path: Path, data: dict, st: FairSettings) -> None:
+    """Say which controllers of a written case have an empty front (no feasible trial)."""
+    empty = sorted(name for name, points in data["fronts"].items() if not points)
+    if empty:
+        msg = (f"{path}: no trial of {', '.join(empty)} in {2 * st.trials} was feasible "
+               "(finished, finite objectives, start-up peak within its cap), so its front is "
+               "empty and fosmc reproduce will refuse this file; search with more trials, or "
+               "a larger startup_cap")  # fmt: skip
+        warnings.warn(msg, UserWarning, stacklevel=3)
+
+
 def tune_fair(
     out: str | Path,
     settings: FairSettings | None = None,
@@ -296,6 +308,7 @@ def tune_fair(
         path = out / f"fair_case{c}.json"
         atomic_write_text(path, json.dumps(data, indent=1, allow_nan=True) + "\n")
         written[c] = path
+        _warn_empty_fronts(path, data, st)
     return written
 
 
