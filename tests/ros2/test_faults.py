@@ -178,3 +178,17 @@ def test_sigterm_stops_a_node_cleanly_too(nodes):
     c.send_signal(signal.SIGTERM)
     assert nodes.wait(c) == 0
     assert "Traceback" not in nodes.output(c)
+
+
+def test_a_record_that_could_not_be_written_is_refused_at_the_start(peer, tmp_path):
+    """The records are written when a node stops: a bad name would lose the run only then."""
+    from fosmc.ros2.controller import ControllerNode
+    from fosmc.ros2.plant import PlantNode
+
+    missing = str(tmp_path / "no such folder" / "run.npz")
+    with pytest.raises(OSError, match=r"parameter record .*does not exist"):
+        ControllerNode(peer.ctx, {"record": missing})
+    with pytest.raises(ValueError, match=r"parameter timing_record .*must be one of \.npz"):
+        ControllerNode(peer.ctx, {"timing_record": str(tmp_path / "timing.txt")})
+    with pytest.raises(OSError, match=r"parameter record .*is a folder"):
+        PlantNode(peer.ctx, {"record": str(tmp_path)})

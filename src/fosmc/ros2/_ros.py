@@ -137,3 +137,17 @@ def limits(values, n: int, name: str = "limits"):
         raise ValueError(f"{name} must be one value > 0 or {n} of them (inf for none), got "
                          f"{list(values)}")  # fmt: skip
     return a
+
+
+def check_records(p: dict, names: tuple[str, ...]) -> None:
+    """Check, before the run, that each record parameter of ``names`` set in ``p`` can be written.
+
+    The records are written when the node stops; a name that cannot be (no
+    ``.npz`` suffix, a missing or unwritable folder) would lose the run only
+    then, so it is refused at the start, naming the parameter.
+    """
+    from .._io import check_output_file
+
+    for name in names:
+        if p[name]:
+            check_output_file(p[name], f"parameter {name}", (".npz",))

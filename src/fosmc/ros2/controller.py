@@ -85,6 +85,7 @@ class ControllerNode:
             parameter_overrides=_ros.overrides(parameters or {}))  # fmt: skip
         self.context, self.log = context, node.get_logger()
         p = self.p = _ros.declare(node, PARAMETERS, _READ_ONLY)
+        _ros.check_records(p, ("record", "timing_record"))  # written at the end
         sim = bool(node.get_parameter("use_sim_time").value)
         self.trigger = p["trigger"] or ("state" if sim else "timer")
         if self.trigger not in ("state", "timer"):
@@ -282,8 +283,11 @@ class ControllerNode:
                 res = self.loop.record.result(self.loop.settings())
                 atomic_save_path(self.p["record"], res.save)
             if self.timing is not None and self.p["timing_record"]:
-                np.savez(self.p["timing_record"], timing=self.timing[: self.ticks],
-                         period_ns=round(1e9 / self.p["rate"]), refused=self.refused)  # fmt: skip
+                from .._io import atomic_save_path
+
+                timing = {"timing": self.timing[: self.ticks], "refused": self.refused,
+                          "period_ns": round(1e9 / self.p["rate"])}  # fmt: skip
+                atomic_save_path(self.p["timing_record"], lambda path: np.savez(path, **timing))
             self.log.info(f"stopped after {self.ticks} periods ({self.refused} messages "
                           f"refused, {self.resets} resets)")  # fmt: skip
             self.node.destroy_node()

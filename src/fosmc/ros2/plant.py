@@ -80,6 +80,7 @@ class PlantNode:
             parameter_overrides=_ros.overrides(parameters or {}))  # fmt: skip
         self.context, self.log = context, node.get_logger()
         p = self.p = _ros.declare(node, PARAMETERS, frozenset(PARAMETERS))
+        _ros.check_records(p, ("record",))  # written at the end
         robot = load_robot(p["robot"])
         n = robot.n_dof
         sc = load_scenario(p["scenario"], robot, p["horizon"])
