@@ -166,3 +166,15 @@ def test_a_system_error_of_another_cause_is_not_hidden(tmp_path, monkeypatch):
     monkeypatch.setattr(studies, "_cmd_reproduce", broken)
     with pytest.raises(SystemError, match="a real bug"):
         main(["reproduce", "--out", str(tmp_path / "r")])
+
+
+def test_a_damaged_tune_database_is_named_in_one_line(tmp_path, capsys):
+    cfg = write(tmp_path, SMALL_TUNE.format(horizon=0.01, trials=2))
+    out = tmp_path / "out"
+    assert main(["tune", str(cfg), "--out", str(out)]) == 0
+    (out / "tune.db").write_bytes(b"not a database " * 100)
+    capsys.readouterr()
+    assert main(["tune", str(cfg), "--out", str(out), "--trials", "3"]) == 2
+    err = _err(capsys)  # and no traceback
+    assert f"tune database {str(out / 'tune.db')!r}: file is not a database" in err, err
+    assert "--restart" in err

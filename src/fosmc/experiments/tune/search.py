@@ -108,6 +108,20 @@ def _storage(url: str):
     return optuna.storages.RDBStorage(url, engine_kwargs={"connect_args": {"timeout": 60}})
 
 
+@contextlib.contextmanager
+def _database_errors(db: Path):
+    """Name the tune database in an error of its storage (SQLAlchemy's names only its SQL)."""
+    from sqlalchemy.exc import SQLAlchemyError
+
+    try:
+        yield
+    except SQLAlchemyError as exc:
+        reason = getattr(exc, "orig", None) or exc
+        raise OSError(f"tune database {str(db)!r}: {reason}; if it is damaged or not fosmc "
+                      "tune's, remove it or run again with --restart (its trials are then "
+                      "lost)") from exc  # fmt: skip
+
+
 def _score(number: int, sw: Sweep, gains: dict, weights: dict) -> tuple[int, float]:
     """One trial's objective (in a worker): ``(trial number, J)``."""
     return number, objective_value(sw, gains, weights)
@@ -230,31 +244,32 @@ def tune(
                             "tune": {k: opts[k] for k in ("weights", "study", "seed")}}  # fmt: skip
         check_fingerprint(out, "tune", fingerprint_data, db.exists(), "trials")
         base = objective_value(sw, dict(sw.gains), opts["weights"])  # a bad config fails here
-        url = f"sqlite:///{db.resolve()}"
-        study = optuna.create_study(study_name=opts["study"], storage=_storage(url),
-                                    direction="minimize", load_if_exists=True)  # fmt: skip
-        _fail_running(study)
-        complete = optuna.trial.TrialState.COMPLETE
-        n0 = len(study.get_trials(deepcopy=False, states=(complete,)))
-        finished = [t for t in study.get_trials(deepcopy=False) if t.state.is_finished()]
-        remaining = max(total - n0, 0)
-        if n0 and log is not None:
-            log(f"resuming: {n0} of {total} trials already done in {db}")
-        if progress:
-            progress(min(n0, total), total)
-
-        def tick(k: int) -> None:
+        with _database_errors(db):
+            url = f"sqlite:///{db.resolve()}"
+            study = optuna.create_study(study_name=opts["study"], storage=_storage(url),
+                                        direction="minimize", load_if_exists=True)  # fmt: skip
+            _fail_running(study)
+            complete = optuna.trial.TrialState.COMPLETE
+            n0 = len(study.get_trials(deepcopy=False, states=(complete,)))
+            finished = [t for t in study.get_trials(deepcopy=False) if t.state.is_finished()]
+            remaining = max(total - n0, 0)
+            if n0 and log is not None:
+                log(f"resuming: {n0} of {total} trials already done in {db}")
             if progress:
-                progress(n0 + k, total)
+                progress(min(n0, total), total)
 
-        try:
-            if remaining:  # a resumed search draws from a new seed (as many trials as finished)
-                _search(study, opts["seed"] + 1000 * len(finished), sw, opts["weights"],
-                        remaining, batch, executor, tick)  # fmt: skip
-        finally:
-            with cleanup_shielded():
-                _fail_running(study)
-        done = study.get_trials(deepcopy=False, states=(complete,))
+            def tick(k: int) -> None:
+                if progress:
+                    progress(n0 + k, total)
+
+            try:
+                if remaining:  # a resumed search draws from a new seed (as many trials as finished)
+                    _search(study, opts["seed"] + 1000 * len(finished), sw, opts["weights"],
+                            remaining, batch, executor, tick)  # fmt: skip
+            finally:
+                with cleanup_shielded():
+                    _fail_running(study)
+            done = study.get_trials(deepcopy=False, states=(complete,))
         scored = [t for t in done if t.value < PENALTY]
         best = min(scored, key=_value) if scored else None
         best_gains = dict(sw.gains) | (best.params if best is not None else {})
