@@ -24,7 +24,7 @@ import numpy as np
 from numba import njit
 
 from ..sim import Sensor
-from ..sim.normal import NO_SPARE, standard_normal
+from ..sim.normal import NO_SPARE, measurement_noise
 
 __all__ = ["ENGINES", "PlantModel"]
 
@@ -210,15 +210,8 @@ class PlantModel:
         qm, qdm = np.empty(n), np.empty(n)
         period = self.control_dt
         for i in range(n):  # the order of fosmc.simulate's draws: q then q̇, joint by joint
-            nq, nv = 0.0, 0.0
-            if noise[0] > 0:
-                z, has_spare, spare = standard_normal(*self._spare)
-                self._spare = (has_spare, spare)
-                nq = noise[0] * z
-            if noise[1] > 0:
-                z, has_spare, spare = standard_normal(*self._spare)
-                self._spare = (has_spare, spare)
-                nv = noise[1] * z
+            nq, nv, *spare = measurement_noise(noise, *self._spare)
+            self._spare = tuple(spare)
             qi = self.q[i]
             if res[i] > 0.0:
                 qi = res[i] * np.floor(qi / res[i] + 0.5)

@@ -144,7 +144,7 @@ def source(kernels: dict, layout: BatchLayout, cached: bool) -> str:
         "from fosmc.sim._template import (jit_loop, TickState, NONFINITE, OK, Q_BOUND, TAU_BOUND,",
         "    Models, Start, Actuation, Bounds, Sensing, Control, Workspace)",
         "from fosmc.sim._batch_template import (Accumulators, Trace, STARTUP, STEADY, SAT_TOL)",
-        "from fosmc.sim.normal import NO_SPARE, standard_normal",
+        "from fosmc.sim.normal import NO_SPARE, measurement_noise",
     ]  # fmt: skip
     if cached:
         for role, k in kernels.items():

@@ -30,7 +30,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ._template import NONFINITE, OK, Q_BOUND, TAU_BOUND, TickState
-from .normal import NO_SPARE, standard_normal
+from .normal import NO_SPARE, measurement_noise
 
 # The kernels bound by the generated module (fosmc.sim._batch_bind).
 _accel = _tick = None
@@ -149,13 +149,7 @@ def run_one(models, start, timing, act, bounds, sensing, ctrl, win, acc, trace, 
         if wait < 0 and k < n_steps:
             wait = ratio - 1
             for i in range(n):  # measurement: encoder, seeded noise, velocity
-                nq, nv = 0.0, 0.0  # the draws of fosmc.sim.normal: q then q̇, joint by joint
-                if noise[0] > 0:
-                    z, has_spare, spare = standard_normal(has_spare, spare)
-                    nq = noise[0] * z
-                if noise[1] > 0:
-                    z, has_spare, spare = standard_normal(has_spare, spare)
-                    nv = noise[1] * z
+                nq, nv, has_spare, spare = measurement_noise(noise, has_spare, spare)
                 qi = q[i]
                 if res[i] > 0.0:
                     qi = res[i] * np.floor(qi / res[i] + 0.5)

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from ..fractional.compiled import FASTMATH
-from .normal import NO_SPARE, standard_normal
+from .normal import NO_SPARE, measurement_noise
 from .tick import BAD_COMMAND, BAD_SHAPE, BAD_STATE, BAD_VALUE, OK, TickState
 
 NONFINITE, Q_BOUND, TAU_BOUND = 1, 2, 3
@@ -261,13 +261,7 @@ def run_loop(models, start, timing, act, bounds, sensing, ctrl, out, ws):
         if wait < 0 and k < n_steps:
             wait = ratio - 1
             for i in range(n):  # measurement: encoder, seeded noise, velocity
-                nq, nv = 0.0, 0.0  # the draws of fosmc.sim.normal: q then q̇, joint by joint
-                if noise[0] > 0:
-                    z, has_spare, spare = standard_normal(has_spare, spare)
-                    nq = noise[0] * z
-                if noise[1] > 0:
-                    z, has_spare, spare = standard_normal(has_spare, spare)
-                    nv = noise[1] * z
+                nq, nv, has_spare, spare = measurement_noise(noise, has_spare, spare)
                 qi = q[i]
                 if res[i] > 0.0:
                     qi = res[i] * np.floor(qi / res[i] + 0.5)

@@ -31,7 +31,7 @@ from numba import njit
 
 from ..fractional.compiled import FASTMATH
 
-__all__ = ["NO_SPARE", "standard_normal"]
+__all__ = ["NO_SPARE", "measurement_noise", "standard_normal"]
 
 NO_SPARE = (False, 0.0)  # the spare state after a seed
 
@@ -64,3 +64,31 @@ def standard_normal(has_spare: bool, spare: float) -> tuple[float, bool, float]:
             break
     f = math.sqrt(-2.0 * math.log(r2) / r2)
     return f * x2, True, f * x1  # numba returns the second of the pair and keeps the first
+
+
+@njit(cache=True, fastmath=FASTMATH, nogil=True)
+def measurement_noise(noise, has_spare: bool, spare: float) -> tuple[float, float, bool, float]:
+    """The noise of one joint's measurement: on q, then on q̇ (the order of the draws).
+
+    Parameters
+    ----------
+    noise : ndarray, shape (2,)
+        Standard deviations on q (rad) and q̇ (rad/s); a zero draws nothing.
+    has_spare, spare : bool, float
+        The spare state of :func:`standard_normal`.
+
+    Returns
+    -------
+    nq, nv : float
+        The noise on q and on q̇.
+    has_spare, spare : bool, float
+        The spare state for the next call.
+    """
+    nq, nv = 0.0, 0.0
+    if noise[0] > 0:
+        z, has_spare, spare = standard_normal(has_spare, spare)
+        nq = noise[0] * z
+    if noise[1] > 0:
+        z, has_spare, spare = standard_normal(has_spare, spare)
+        nv = noise[1] * z
+    return nq, nv, has_spare, spare
