@@ -11,7 +11,7 @@ import pytest
 
 import fosmc
 from fosmc import control, robots, scenarios
-from fosmc.sim import _cache_files, _cache_key, _template, cache
+from fosmc.sim import _cache_files, _cache_key, _cache_module, _template, cache
 
 from .test_user_kernels import allocating_pd_law
 
@@ -138,17 +138,17 @@ def test_prune_removes_the_folders_an_edit_made_stale(tmp_path, monkeypatch):
     directory.mkdir(mode=0o700)
     folder, _, deps = cache.loop_name(kernels)
     (directory / folder).mkdir(mode=0o700)
-    cache._record_sources(directory / folder, deps)
+    _cache_module._record_sources(directory / folder, deps)
     other = directory / "loops-other-installation"
     other.mkdir()
     (other / "SOURCES.json").write_text(json.dumps({"root": "/elsewhere", "sources": {}}))
-    assert cache._stale(directory / folder) is False and cache._stale(other) is None
+    assert _cache_module._stale(directory / folder) is False and _cache_module._stale(other) is None
     with open(root / "robots" / "_puma560_akb.py", "a", encoding="utf-8") as fh:
         fh.write("\n# an edit to the plant's module\n")
-    assert cache._stale(directory / folder) is True
+    assert _cache_module._stale(directory / folder) is True
     new = directory / cache.loop_name(kernels)[0]
     new.mkdir()
-    _cache_files.prune(directory, keep=new, stale=cache._stale, most=8)
+    _cache_files.prune(directory, keep=new, stale=_cache_module._stale, most=8)
     assert sorted(p.name for p in directory.iterdir()) == sorted([new.name, other.name])
 
 

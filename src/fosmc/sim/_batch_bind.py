@@ -23,18 +23,15 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import importlib.util
 import inspect
 import linecache
-import os
-import stat
-import sys
 from pathlib import Path
 from typing import NamedTuple
 
 from . import _batch_template, _template, cache
-from ._cache_files import checked_dir, guard_cache, prune, write_new
+from ._cache_files import guard_cache
 from ._cache_key import dependencies, key_of
+from ._cache_module import generated_module
 
 _WRAP = {"fwd": "inlined", "law": "inlined", "nominal": "inlined",
          "mass_bias": "own_nrt", "ref": "own_nrt", "ext": "own_nrt"}  # fmt: skip
@@ -189,44 +186,13 @@ def _generated(kernels: dict, layout: BatchLayout, directory: Path):
     deps = dependencies(modules)
     key = key_of(deps)
     name = f"fosmc_batch_{key}_{hashlib.sha256(src.encode()).hexdigest()[:16]}"
-    folder = directory / f"loops-{key}"
-    path = folder / f"{name}.py"
-    problem = checked_dir(directory)
-    if problem is None:
-        new = not folder.exists()
-        problem = checked_dir(folder)
-        if problem is None:
-            cache._record_sources(folder, deps)
-            if new:
-                prune(directory, keep=folder, stale=cache._stale, most=8)
-    if problem is None:
-        problem = checked_dir(folder / "__pycache__")
-    if problem is not None:
-        cache._warn_once(("unsafe", problem), f"the loop cache is not used: {problem}; the "
-                         "batch loop is compiled in memory")  # fmt: skip
-        return _in_memory(kernels, layout)
-    if not path.exists():
-        write_new(folder, path, src)
-    st = os.lstat(path)
-    ours = not stat.S_ISLNK(st.st_mode) and not (hasattr(os, "geteuid")
-                                                 and st.st_uid != os.geteuid())  # fmt: skip
-    if not ours or path.read_text(encoding="utf-8") != src:
-        cache._warn_once(("edited", str(path)), f"{path} is not the module fosmc generates "
-                         "(a link, another user's or edited); the batch loop is compiled in "
-                         "memory (fosmc cache --clear removes it)")  # fmt: skip
-        return _in_memory(kernels, layout)
-    module = sys.modules.get(name)
+    module = generated_module(
+        directory, f"loops-{key}", name, src, deps, "batch loop", cache._warn_once
+    )
     if module is None:
-        spec = importlib.util.spec_from_file_location(name, path)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        try:
-            spec.loader.exec_module(module)
-        except BaseException:
-            del sys.modules[name]
-            raise
-    for dispatcher in (module.run_batch,):
-        guard_cache(dispatcher, folder / "__pycache__", cache._warn_once, cache._reason)
+        return _in_memory(kernels, layout)
+    pycache = directory / f"loops-{key}" / "__pycache__"
+    guard_cache(module.run_batch, pycache, cache._warn_once, cache._reason)
     return module.run_batch
 
 

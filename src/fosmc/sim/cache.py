@@ -41,28 +41,23 @@ from __future__ import annotations
 
 import functools
 import hashlib
-import importlib.util
-import json
 import linecache
 import os
-import stat
 import sys
 import warnings
 from pathlib import Path
 
 from .._numba_env import unsafe
-from . import _cache_key, _template
+from . import _template
 from ._cache_files import (
     CacheInfo,
     Cleared,
-    checked_dir,
     clear_folder,
     folder_info,
     guard_cache,
-    prune,
-    write_new,
 )
 from ._cache_key import dependencies, key_of
+from ._cache_module import generated_module
 from ._generate import entry, source
 from .tick import Layout
 
@@ -82,7 +77,6 @@ __all__ = [
 ]
 
 IN_MEMORY = "fosmc.sim.cache.<in memory>"  # the module name of a loop compiled in memory
-SOURCES = "SOURCES.json"
 
 
 class LoopCacheWarning(UserWarning):
@@ -298,75 +292,14 @@ def _generated(kernels: dict, directory: Path, layout: Layout | None = None):
     """Write (once) and import the generated module of these kernels; its entry point."""
     src = source(kernels, cached=True, layout=layout)
     folder_name, name, deps = loop_name(kernels, layout)
-    folder = directory / folder_name
-    path = folder / f"{name}.py"
-    problem = checked_dir(directory)
-    if problem is None:
-        new = not folder.exists()
-        problem = checked_dir(folder)
-        if problem is None:
-            _record_sources(folder, deps)
-            if new:
-                prune(directory, keep=folder, stale=_stale, most=8)
-    if problem is None:
-        problem = checked_dir(folder / "__pycache__")
-    if problem is not None:
-        _warn_once(("unsafe", problem), f"the loop cache is not used: {problem}; the closed loop "
-                   "is compiled in memory (fosmc cache shows the folder)")  # fmt: skip
-        return _in_memory(kernels, layout)
-    if not path.exists():
-        write_new(folder, path, src)
-    st = os.lstat(path)
-    if stat.S_ISLNK(st.st_mode) or (hasattr(os, "geteuid") and st.st_uid != os.geteuid()):
-        msg = (f"the loop cache is not used: {path} is a symbolic link or another user's file; "
-               "the closed loop is compiled in memory")  # fmt: skip
-        _warn_once(("unsafe", str(path)), msg)
-        return _in_memory(kernels, layout)
-    if path.read_text(encoding="utf-8") != src:  # not ours (an edit by hand)
-        msg = (f"{path} is not the module fosmc generates (edited?); the closed loop is "
-               "compiled in memory (fosmc cache --clear removes it)")  # fmt: skip
-        _warn_once(("edited", str(path)), msg)
-        return _in_memory(kernels, layout)
-    module = sys.modules.get(name)
+    module = generated_module(directory, folder_name, name, src, deps, "closed loop", _warn_once)
     if module is None:
-        spec = importlib.util.spec_from_file_location(name, path)
-        module = importlib.util.module_from_spec(spec)
-        sys.modules[name] = module
-        try:
-            spec.loader.exec_module(module)
-        except BaseException:
-            del sys.modules[name]
-            raise
+        return _in_memory(kernels, layout)
+    folder = directory / folder_name
     compiled = _picked(functools.partial(getattr, module), kernels, layout)
     for dispatcher in compiled if layout is not None else (compiled,):
         guard_cache(dispatcher, folder / "__pycache__", _warn_once, _reason)
     return compiled
-
-
-def _record_sources(folder: Path, deps: dict[str, str]) -> None:
-    """Write ``SOURCES.json`` (this installation's path and the sources' hashes) once."""
-    if not (folder / SOURCES).exists():
-        text = json.dumps({"root": str(_cache_key.ROOT), "sources": deps}, indent=1, sort_keys=True)
-        write_new(folder, folder / SOURCES, text)
-
-
-def _stale(folder: Path) -> bool | None:
-    """Whether a folder of this installation is stale (a source changed); None if not ours."""
-    try:
-        record = json.loads((folder / SOURCES).read_text(encoding="utf-8"))
-        root, sources = Path(record["root"]), dict(record["sources"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return None
-    if root != _cache_key.ROOT:
-        return None
-    for rel, digest in sources.items():
-        f = _cache_key.ROOT / rel
-        try:
-            if hashlib.sha256(f.read_bytes()).hexdigest() != digest:
-                return True
-        except OSError:
-            return True
-    return False
 
 
 def info(directory: Path | None = None) -> CacheInfo:
