@@ -14,8 +14,8 @@ itself. Loops that involve other kernels (a user's law or scenario, or a
 kernel that :func:`fosmc._inline.own_nrt` recompiles) are compiled in memory:
 numba's cache could not tell when such a kernel changes. (Passing kernels as
 arguments instead is not cacheable either: numba's cache index, keyed by
-dispatcher types, breaks when a later process adds an entry, numba issues
-#2956 and #9348.)
+dispatcher types, breaks when a later process adds an entry, as numba's
+issues 2956 and 9348 report.)
 
 The key. The generated modules live in ``<cache>/loops-<key>``, where the key
 hashes the source of exactly the modules the loop is compiled from: the

@@ -51,8 +51,10 @@ def standard_normal(has_spare: bool, spare: float) -> tuple[float, bool, float]:
     -------
     z : float
         The draw.
-    has_spare, spare : bool, float
-        The spare state for the next call.
+    has_spare : bool
+        Whether a spare is kept for the next call.
+    spare : float
+        That spare (0 if none).
     """
     if has_spare:
         return spare, False, 0.0
@@ -74,15 +76,21 @@ def measurement_noise(noise, has_spare: bool, spare: float) -> tuple[float, floa
     ----------
     noise : ndarray, shape (2,)
         Standard deviations on q (rad) and q̇ (rad/s); a zero draws nothing.
-    has_spare, spare : bool, float
-        The spare state of :func:`standard_normal`.
+    has_spare : bool
+        The spare state of :func:`standard_normal`: whether a spare is kept.
+    spare : float
+        That spare.
 
     Returns
     -------
-    nq, nv : float
-        The noise on q and on q̇.
-    has_spare, spare : bool, float
-        The spare state for the next call.
+    nq : float
+        The noise on q, rad.
+    nv : float
+        The noise on q̇, rad/s.
+    has_spare : bool
+        Whether a spare is kept for the next call.
+    spare : float
+        That spare (0 if none).
     """
     nq, nv = 0.0, 0.0
     if noise[0] > 0:
