@@ -21,14 +21,19 @@ to the bit): the two compiles did not round alike.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import inspect
 import linecache
+from collections.abc import Iterator
 from pathlib import Path
 from typing import NamedTuple
 
-from . import _batch_template, _template, cache
+import llvmlite.binding as llvm
+from numba.core.compiler_lock import global_compiler_lock
+
+from . import _batch_template, _lane_kernels, _lane_template, _template, cache
 from ._cache_files import guard_cache
 from ._cache_key import dependencies, key_of
 from ._cache_module import generated_module
@@ -38,6 +43,7 @@ _WRAP = {"fwd": "inlined", "law": "inlined", "nominal": "inlined",
 N_ACC = len(_batch_template.Accumulators._fields)
 N_WS = len(_template.Workspace._fields)
 N_TRACE = len(_batch_template.Trace._fields) - 1
+LANE_ROLES = ("fwd_lane", "ext_lane", "ref_lanes")  # the names the lane template calls
 
 
 class BatchLayout(NamedTuple):
@@ -113,7 +119,68 @@ def driver_source(layout: BatchLayout, n_gains: int) -> list[str]:
     ]  # fmt: skip
 
 
-def source(kernels: dict, layout: BatchLayout, cached: bool) -> str:
+def _ops_line(layout: BatchLayout) -> str:
+    return (f"    ops = LawOps({_arrays('C', 'LC', layout.const_ndims)}, "
+            f"{_arrays('S', 'LS', layout.state_ndims)})")  # fmt: skip
+
+
+def lane_driver_source(layout: BatchLayout, n_gains: int) -> list[str]:
+    """The lines of ``_lane_tick`` and ``run_lanes``, the lane engine's driver of a chunk.
+
+    ``_lane_tick`` rebuilds run b's NamedTuples (as ``run_batch`` does) for
+    :func:`fosmc.sim._lane_template.lane_tick`; ``run_lanes`` runs the chunk's
+    :class:`~fosmc.sim._lane_template.Lanes` from run ``lo`` on.
+
+    Parameters
+    ----------
+    layout : BatchLayout
+        The controller's data.
+    n_gains : int
+        The number of gains (fields of ``layout.gains``).
+
+    Returns
+    -------
+    list of str
+    """
+    if layout.gains is None:
+        g = "G[b]"
+    else:
+        g = "_Gains(" + ", ".join(f"G[b, {i}]" for i in range(n_gains)) + ")"
+    ws = ", ".join(f"W[{i}][b]" for i in range(N_WS))
+    lanes = ", ".join(f"LN[{i}]" for i in range(len(_lane_template.Lanes._fields)))
+    return [
+        "", "",
+        "def _lane_tick(bm, bd, G, C, LC, S, LS, AD, W, L, b, l, first, period):",
+        _ops_line(layout),
+        f"    ws = Workspace({ws})",
+        f"    tick = TickState(bm[1][b], {g}, ops, AD[b], ws.Mn, ws.hn, ws.cmd, ws.s, "
+        "ws.scratch, ws.meta)",
+        "    act = Actuation(bd[0][b], bd[1][b])",
+        "    sensing = Sensing(bd[4][b], bd[5][b], bd[6][b], bd[7][b], bd[8][b])",
+        "    lane_tick(tick, sensing, act, L, l, first, period, ws)",
+        "",
+        "",
+        "_lane_tick = njit(inline='always')(_lane_tick)",
+        "",
+        "",
+        "def run_lanes(bm, timing, win, bd, G, C, LC, S, LS, AD, TR, W, STATUS, KDIV, LN, lo):",
+        f"    L = Lanes({lanes})",
+        "    lanes_loop(bm, timing, win, bd, G, C, LC, S, LS, AD, TR, W, STATUS, KDIV, L, lo)",
+        "",
+        "",
+        "run_lanes = njit(cache={cached}, nogil=True, fastmath=FASTMATH, _nrt=False,",
+        "                 error_model='numpy')(run_lanes)",
+    ]  # fmt: skip
+
+
+_LANE_FUNCTIONS = (_lane_template.accel_lanes, _lane_template.rk4_lanes,
+                   _lane_template.accumulate_lanes, _lane_template.lane_tick,
+                   _lane_template._first_violation, _lane_template._flag_violations,
+                   _lane_template._stop, _lane_template._record,
+                   _lane_template.lanes_loop)  # fmt: skip
+
+
+def source(kernels: dict, layout: BatchLayout, cached: bool, twins: tuple | None = None) -> str:
     """The generated module of a batch loop for ``kernels`` (roles of ``_template.ROLES``).
 
     Parameters
@@ -125,6 +192,10 @@ def source(kernels: dict, layout: BatchLayout, cached: bool) -> str:
     cached : bool
         Whether the module is written to the cache folder (the kernels are
         then imported by name).
+    twins : tuple of str, optional
+        The lane twins (:mod:`fosmc.sim._lane_kernels`) of the plant, the
+        disturbance and the reference: the module is then the lane engine's
+        (``run_lanes``), not ``run_batch``.
 
     Returns
     -------
@@ -152,6 +223,20 @@ def source(kernels: dict, layout: BatchLayout, cached: bool) -> str:
                          "as _Gains")  # fmt: skip
     for role in _template.ROLES:
         lines.append(f"_{role} = {_WRAP[role]}(_k_{role})")
+    n_gains = 0 if layout.gains is None else len(layout.gains._fields)
+    if twins is not None:
+        lines += ["from fosmc.sim._lane_template import Lanes, WS_Q, WS_QD, WS_TAU, WS_S, "
+                  "WT_COUNT, WT_FIRST, WT_PREV",
+                  "from fosmc.sim._lane_kernels import " + ", ".join(
+                      f"{t} as _{r}" for t, r in zip(twins, LANE_ROLES, strict=True))]  # fmt: skip
+        lines += ["", "", inspect.getsource(_template.control_tick),
+                  "_tick = njit(inline='always')(control_tick)"]  # fmt: skip
+        for f in _LANE_FUNCTIONS:
+            lines += ["", "", inspect.getsource(f),
+                      f"{f.__name__} = njit(inline='always')({f.__name__})"]  # fmt: skip
+        lines += [x.format(cached=cached) for x in lane_driver_source(layout, n_gains)]
+        lines.append("")
+        return "\n".join(lines)
     for f, binding in (
         (_template.accel, "_accel = njit(inline='always')(accel)"),
         (_template.control_tick, "_tick = njit(inline='always')(control_tick)"),
@@ -159,27 +244,29 @@ def source(kernels: dict, layout: BatchLayout, cached: bool) -> str:
         (_batch_template.run_one, "run_one = njit(inline='always')(run_one)"),
     ):
         lines += ["", "", inspect.getsource(f), binding.format(cached=cached)]
-    n_gains = 0 if layout.gains is None else len(layout.gains._fields)
     lines += [x.format(cached=cached) for x in driver_source(layout, n_gains)]
     lines.append("")
     return "\n".join(lines)
 
 
-def _in_memory(kernels: dict, layout: BatchLayout):
-    src = source(kernels, layout, cached=False)
+def _in_memory(kernels: dict, layout: BatchLayout, twins: tuple | None = None):
+    src = source(kernels, layout, cached=False, twins=twins)
     filename = f"<fosmc run_batch {hashlib.sha256(src.encode()).hexdigest()[:16]}>"
     linecache.cache[filename] = (len(src), None, src.splitlines(True), filename)
     namespace = {"__name__": cache.IN_MEMORY, **{f"_k_{r}": k for r, k in kernels.items()}}
     if layout.gains is not None:
         namespace["_Gains"] = layout.gains
     exec(compile(src, filename, "exec"), namespace)  # our own generated source
-    return namespace["run_batch"]
+    return namespace["run_batch" if twins is None else "run_lanes"]
 
 
-def _generated(kernels: dict, layout: BatchLayout, directory: Path):
-    """Write (once) and import the generated module; its ``run_batch``."""
-    src = source(kernels, layout, cached=True)
+def _generated(kernels: dict, layout: BatchLayout, directory: Path, twins: tuple | None = None):
+    """Write (once) and import the generated module; its ``run_batch`` (or ``run_lanes``)."""
+    src = source(kernels, layout, cached=True, twins=twins)
     modules = {_template.__name__, _batch_template.__name__, "fosmc._inline"}
+    if twins is not None:
+        modules |= {_lane_template.__name__, _lane_kernels.__name__,
+                    "fosmc.sim.lane_math"}  # fmt: skip
     modules |= {k.py_func.__module__ for k in kernels.values()}
     if layout.gains is not None:
         modules.add(layout.gains.__module__)
@@ -190,14 +277,16 @@ def _generated(kernels: dict, layout: BatchLayout, directory: Path):
         directory, f"loops-{key}", name, src, deps, "batch loop", cache._warn_once
     )
     if module is None:
-        return _in_memory(kernels, layout)
+        return _in_memory(kernels, layout, twins)
+    run = module.run_batch if twins is None else module.run_lanes
     pycache = directory / f"loops-{key}" / "__pycache__"
-    guard_cache(module.run_batch, pycache, cache._warn_once, cache._reason)
-    return module.run_batch
+    guard_cache(run, pycache, cache._warn_once, cache._reason)
+    return run
 
 
 @functools.cache
-def batch_loop_for(fwd, law, nominal, mass_bias, ref, ext, layout: BatchLayout):
+def batch_loop_for(fwd, law, nominal, mass_bias, ref, ext, layout: BatchLayout,
+                   twins: tuple | None = None):
     """The compiled ``run_batch`` for one set of kernels and one controller layout.
 
     Parameters
@@ -206,21 +295,56 @@ def batch_loop_for(fwd, law, nominal, mass_bias, ref, ext, layout: BatchLayout):
         As for :func:`fosmc.sim.cache.loop_for`.
     layout : BatchLayout
         The controller's gains class and arrays.
+    twins : tuple of str, optional
+        The lane twins of ``fwd``, ``ext`` and ``ref``: the lane engine's driver.
 
     Returns
     -------
     numba dispatcher
         ``run_batch(bm, timing, win, bd, G, C, LC, S, LS, AD, ACC, TR, SLOT, W, STATUS,
-        KDIV, lo, hi)`` (see :mod:`fosmc.sim.batch`).
+        KDIV, lo, hi)``, or with ``twins``, ``run_lanes(bm, timing, win, bd, G, C, LC,
+        S, LS, AD, TR, W, STATUS, KDIV, LN, lo)`` (see :mod:`fosmc.sim.batch`).
     """
     kernels = dict(zip(_template.ROLES, (fwd, law, nominal, mass_bias, ref, ext), strict=True))
     directory = cache.cache_dir()
     ours = all(map(cache._is_fosmc_kernel, kernels.values()))
     if directory is not None and ours and cache._is_fosmc_class(layout.gains):
         try:
-            return _generated(kernels, layout, directory)
+            return _generated(kernels, layout, directory, twins)
         except (OSError, RuntimeError) as exc:
             cache._warn_once(("unwritable", str(directory)), f"the loop cache {directory} "
                              f"cannot be used ({cache._reason(exc)}); the batch loop is "
                              "compiled in memory")  # fmt: skip
-    return _in_memory(kernels, layout)
+    return _in_memory(kernels, layout, twins)
+
+
+# LLVM's loop vectoriser gives up on a loop that needs more than a few run-time checks that
+# its arrays do not overlap (numba cannot tell it that they never do). The lane engine's
+# plant loop reads ~50 rows of its arrays and writes 3, so it needs ~150; these options let
+# it check them, once per loop entry, against ~100 ns of work per lane. They are LLVM's
+# global settings: they are raised only while the lane driver compiles, under numba's
+# compiler lock (no other function compiles meanwhile), and put back to LLVM's defaults.
+_VECTORIZER_OPTIONS = {"runtime-memory-check-threshold": (1000, 8),
+                       "vectorize-memory-check-threshold": (1000, 128)}  # fmt: skip
+
+
+@contextlib.contextmanager
+def vectorizing() -> Iterator[None]:
+    """Compile inside this block with LLVM's run-time alias-check limits raised (see above)."""
+    with global_compiler_lock:
+        for name, (value, _) in _VECTORIZER_OPTIONS.items():
+            llvm.set_option("", f"-{name}={value}")
+        try:
+            yield
+        finally:
+            for name, (_, default) in _VECTORIZER_OPTIONS.items():
+                llvm.set_option("", f"-{name}={default}")
+
+
+def compile_lanes(run, args: tuple) -> None:
+    """Compile (or load from the cache) ``run_lanes`` for ``args`` with :func:`vectorizing`."""
+    import numba
+
+    sig = tuple(numba.typeof(a) for a in args)
+    with vectorizing():
+        run.compile(sig)

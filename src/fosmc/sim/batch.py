@@ -42,8 +42,10 @@ from ..law import lowered
 from ..robots.base import Manipulator
 from ..scenarios import Scenario
 from . import _batch_template as btpl
+from . import _lane_kernels
 from . import _template as tpl
-from ._batch_bind import BatchLayout, batch_loop_for
+from ._batch_bind import BatchLayout, batch_loop_for, compile_lanes
+from ._lane_template import WT_COUNT, WT_FIRST, WT_PREV, Lanes
 from .batch_result import BatchResult, finish
 from .closed_loop import Bounds, ClosedLoop, Drive, check_periods, closed_loop
 from .engine import _check_params
@@ -192,6 +194,95 @@ def _spread(run, args: tuple, B: int, threads: int, n_steps: int) -> None:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+ENGINES = ("auto", "lanes", "runs")
+LANE_CHUNK = 64  # at most this many runs a chunk of the lane engine (a multiple of 8)
+
+
+def _lane_twins(kernels: tuple, scenario: Scenario, n: int, noise: np.ndarray) -> tuple | str:
+    """The lane twins of the batch's plant, disturbance and reference, or why there are none."""
+    roles = (("robot model", kernels[0]), ("disturbance", scenario.external),
+             ("reference", scenario.reference))  # fmt: skip
+    twins = []
+    for what, k in roles:
+        twin = _lane_kernels.twin_of(k)
+        if twin is None:
+            name = getattr(getattr(k, "py_func", k), "__qualname__", repr(k))
+            return f"its {what} ({name}) has no lane twin in fosmc.sim._lane_kernels"
+        twins.append(twin)
+    if n != 3:
+        return f"the lane twins are for 3 joints, the robot has {n}"
+    if np.any(noise != 0):
+        return "a drive has measurement noise (the lane engine has no per-run generator)"
+    return tuple(twins)
+
+
+def _lane_chunks(B: int, threads: int) -> list[tuple[int, int]]:
+    """Chunks of at most :data:`LANE_CHUNK` runs, a multiple of 8 but the last, one a thread."""
+    size = -(-B // threads)
+    size = min(LANE_CHUNK, max(8, -(-size // 8) * 8))
+    return [(lo, min(B, lo + size)) for lo in range(0, B, size)]
+
+
+def _lanes_of(bm: tuple, bd: tuple, slots: np.ndarray, lo: int, hi: int) -> Lanes:
+    """The chunk [lo, hi) of the batch's run-first arrays as :class:`Lanes` (run last)."""
+    W, n = hi - lo, bm[4].shape[1]
+
+    def rows(a: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(a[lo:hi].T, dtype=float)
+
+    def z(*shape: int) -> np.ndarray:
+        return np.zeros((*shape, W))
+
+    wt = np.zeros((3, 3))
+    wt[:, WT_PREV] = -1.0
+    return Lanes(rows(bm[0]), rows(bm[3]), rows(bm[2]), rows(bm[4]), rows(bm[5]), z(n),
+                 z(n), z(n), z(n), z(n), z(n), z(4, n), z(4, n), rows(bd[0]),
+                 np.ascontiguousarray(bd[2][lo:hi], dtype=float),
+                 np.ascontiguousarray(bd[3][lo:hi], dtype=float),
+                 np.ones(W, dtype=np.int64), np.zeros(W, dtype=np.int64),
+                 np.ascontiguousarray(slots[lo:hi]), z(3, n), z(3, n), z(3, n), z(3),
+                 np.full((n, W), -1, dtype=np.int64), z(n + 1), z(n + 1), z(), z(),
+                 wt)  # fmt: skip
+
+
+def _lanes_back(L: Lanes, acc: tuple, lo: int, hi: int) -> None:
+    """Store a chunk's accumulators in the batch's run-first ``acc`` (``Accumulators``)."""
+    sse, count, peak, tv, tfirst, effort, last_above, saturated, prev, tprev = acc
+    sse[lo:hi] = L.sse.transpose(2, 0, 1)
+    peak[lo:hi] = L.peak.transpose(2, 0, 1)
+    tv[lo:hi] = L.tv.transpose(2, 0, 1)
+    effort[lo:hi] = L.effort.T
+    last_above[lo:hi] = L.last_above.T
+    saturated[lo:hi] = L.saturated.T
+    prev[lo:hi] = L.prev.T
+    count[lo:hi] = L.wt[:, WT_COUNT]
+    tfirst[lo:hi] = L.wt[:, WT_FIRST]
+    tprev[lo:hi] = L.wt[:, WT_PREV]
+
+
+def _run_lanes(run, args: tuple, acc: tuple, slots: np.ndarray, chunks: list, threads: int):
+    """Run the lane engine's chunks on ``threads`` threads (compiled once, first)."""
+    bm, bd = args[0], args[3]
+
+    def one(lo: int, hi: int) -> None:
+        L = _lanes_of(bm, bd, slots, lo, hi)
+        run(*args, tuple(L), lo)
+        _lanes_back(L, acc, lo, hi)
+
+    lo, hi = chunks[0]
+    compile_lanes(run, (*args, tuple(_lanes_of(bm, bd, slots, lo, hi)), lo))
+    if threads == 1 or len(chunks) == 1:
+        for lo, hi in chunks:
+            one(lo, hi)
+        return
+    pool = ThreadPoolExecutor(max_workers=threads)
+    try:
+        for f in [pool.submit(one, lo, hi) for lo, hi in chunks]:
+            f.result()
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
 def _check_memory(B: int, n: int, n_steps: int, traced: int, loops: list) -> None:
     """Refuse a batch whose traces and per-run arrays would exceed :func:`memory_limit`."""
     trace = traced * (n_steps + 1) * (5 * n + 1 + 3) * 8  # T, q, q̇, q_d, τ, s, ~3 estimates
@@ -234,6 +325,7 @@ def simulate_batch(
     t_w: float = 1.0,
     settle: float = 1e-2,
     threads: int | None = None,
+    engine: str = "auto",
 ) -> BatchResult:
     """Simulate B closed loops (eq. 5) of one robot model and one law in one compiled call.
 
@@ -273,6 +365,14 @@ def simulate_batch(
     threads : int, optional
         Threads to spread the runs over; default one per available core (at
         most B). A process of a pool would pass 1.
+    engine : {"auto", "lanes", "runs"}, default "auto"
+        ``"lanes"``: the lane engine, which integrates up to 64 runs together
+        with the runs innermost, vectorised (:mod:`fosmc.sim._lane_template`);
+        it needs lane twins of the plant, disturbance and reference (the AKB
+        PUMA 560 and the paper's scenario functions) and drives without
+        measurement noise, and equals :func:`fosmc.simulate` to rounding.
+        ``"runs"``: one run at a time, equal to :func:`fosmc.simulate` to the
+        bit in practice. ``"auto"``: the lane engine where it applies.
 
     Returns
     -------
@@ -287,8 +387,11 @@ def simulate_batch(
         If a run's settings are invalid (as for :func:`fosmc.simulate`), the
         sequences differ in length, or the runs differ in what one compiled
         loop must share (law, model and scenario functions, steps, horizon,
-        parameter lengths).
+        parameter lengths); or ``engine="lanes"`` and the batch cannot run on
+        it (the reason is given).
     """
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
     loops = _runs(robot, controllers, scenarios, plants, nominal, drives, bounds, dt, control_dt)
     B, first = len(loops), loops[0]
     n, n_steps = first.n_dof, first.n_steps
@@ -361,11 +464,23 @@ def simulate_batch(
     ws = tuple(np.zeros((B, *a.shape), dtype=a.dtype) for a in tpl.workspace(n))
     status, kdiv = np.zeros(B, dtype=np.int64), np.zeros(B, dtype=np.int64)
     pk = loops[0].plant.kernel()
+    twins = None
+    if engine != "runs":
+        twins = _lane_twins(kernels[0], first.scenario, n, bd[4])
+        if isinstance(twins, str):
+            if engine == "lanes":
+                raise ValueError(f"this batch cannot run on the lane engine: {twins}")
+            twins = None
     run = batch_loop_for(pk.forward_dynamics(), cks[0].law, kernels[0][2], pk.mass_bias,
-                         first.scenario.reference, first.scenario.external, layout)  # fmt: skip
-    args = (bm, tpl.Timing(first.dt, first.ratio, n_steps), btpl.Windows(t_w, settle), bd, G, C,
-            LC, S, LS, AD, acc, tr, slots, ws, status, kdiv)  # fmt: skip
-    _spread(run, args, B, threads, n_steps)
+                         first.scenario.reference, first.scenario.external, layout,
+                         twins)  # fmt: skip
+    timing, win = tpl.Timing(first.dt, first.ratio, n_steps), btpl.Windows(t_w, settle)
+    if twins is None:
+        args = (bm, timing, win, bd, G, C, LC, S, LS, AD, acc, tr, slots, ws, status, kdiv)
+        _spread(run, args, B, threads, n_steps)
+    else:
+        args = (bm, timing, win, bd, G, C, LC, S, LS, AD, tr, ws, status, kdiv)
+        _run_lanes(run, args, acc, slots, _lane_chunks(B, threads), threads)
     traces = {}
     for j, b in enumerate(trace):
         if status[b] == tpl.OK:
