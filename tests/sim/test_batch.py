@@ -36,7 +36,7 @@ DRIVES = {
 
 def test_every_drive_option_equals_simulate():
     drives = list(DRIVES.values())
-    batch = simulate_batch(ROBOT, CTRL, SC, drives=drives, trace=[1, 5, 7], t_w=T_W)
+    batch = simulate_batch(ROBOT, CTRL, SC, drives=drives, trace=[1, 5, 7], t_w=T_W, engine="runs")
     assert len(batch) == len(drives)
     for b, d in enumerate(drives):
         res = single(ROBOT, CTRL, SC, drive=d)
@@ -47,7 +47,7 @@ def test_every_drive_option_equals_simulate():
 
 def test_time_in_saturation_equals_the_realism_rule():
     drive = DRIVES["tau_max"]
-    batch = simulate_batch(ROBOT, CTRL, SC, drives=[drive, Drive()], t_w=T_W)
+    batch = simulate_batch(ROBOT, CTRL, SC, drives=[drive, Drive()], t_w=T_W, engine="runs")
     res = single(ROBOT, CTRL, SC, drive=drive)
     want = saturation(res.tau, np.asarray(drive.tau_max))
     assert want[-1] > 0  # it does saturate
@@ -67,7 +67,7 @@ def test_gains_plants_scenarios_and_nominal_models_vary_per_run():
     plants = [ROBOT, PERTURBED, ROBOT, PERTURBED]
     noms = [ROBOT, ROBOT, PERTURBED, PERTURBED]
     batch = simulate_batch(ROBOT, ctrls, scs, plants=plants, nominal=noms, trace=[1, 3],
-                           t_w=T_W)  # fmt: skip
+                           t_w=T_W, engine="runs")  # fmt: skip
     for b in range(4):
         res = single(plants[b], ctrls[b], scs[b], nominal=noms[b])
         assert_same_run(batch, b, res, T_W, trace=b in (1, 3))
@@ -77,7 +77,7 @@ def test_a_diverging_member_stops_with_its_state_and_the_rest_go_on():
     unbounded = Bounds(q=np.inf, tau=np.inf)
     bounds = [Bounds(), Bounds(q=0.15), Bounds(tau=50.0), Bounds(), unbounded]
     ctrls = [CTRL, CTRL, CTRL, CTRL.replace(delta5=60.0), CTRL.replace(delta4=1e5, delta5=1e5)]
-    batch = simulate_batch(ROBOT, ctrls, SC, bounds=bounds, trace=[1, 3], t_w=T_W)
+    batch = simulate_batch(ROBOT, ctrls, SC, bounds=bounds, trace=[1, 3], t_w=T_W, engine="runs")
     assert list(batch.diverged) == [False, True, True, False, True]
     assert batch.reason(1) == "tracking error beyond q_bound"
     assert batch.reason(2) == "torque beyond tau_bound"
@@ -92,7 +92,7 @@ def test_a_diverging_member_stops_with_its_state_and_the_rest_go_on():
 @pytest.mark.parametrize("B", [1, 5, 7])
 def test_batch_sizes_one_and_not_a_multiple_of_the_vector_width(B):
     ctrls = [CTRL.replace(delta4=40.0 + 5 * b) for b in range(B)]
-    batch = simulate_batch(ROBOT, ctrls, SC, t_w=T_W, trace=[B - 1])
+    batch = simulate_batch(ROBOT, ctrls, SC, t_w=T_W, trace=[B - 1], engine="runs")
     for b in range(B):
         assert_same_run(batch, b, single(ROBOT, ctrls[b], SC), T_W, trace=b == B - 1)
 
@@ -100,18 +100,20 @@ def test_batch_sizes_one_and_not_a_multiple_of_the_vector_width(B):
 def test_a_run_is_the_same_whatever_the_batch_around_it(monkeypatch):
     ctrls = [CTRL.replace(alpha=0.6 + 0.05 * b) for b in range(6)]
     drives = [Drive(noise=(1e-4, 1e-3), seed=b) for b in range(6)]
-    whole = simulate_batch(ROBOT, ctrls, SC, drives=drives, t_w=T_W, threads=2)
+    whole = simulate_batch(ROBOT, ctrls, SC, drives=drives, t_w=T_W, threads=2, engine="runs")
     for threads in (1, 3):  # other chunks on other threads: the same numbers, to the bit
-        again = simulate_batch(ROBOT, ctrls, SC, drives=drives, t_w=T_W, threads=threads)
+        again = simulate_batch(ROBOT, ctrls, SC, drives=drives, t_w=T_W, threads=threads,
+                               engine="runs")  # fmt: skip
         np.testing.assert_array_equal(again.rms, whole.rms)
         np.testing.assert_array_equal(again.q, whole.q)
     monkeypatch.setattr("fosmc.sim.batch.STEPS_PER_CALL", 1)  # one run a compiled call
     for threads in (1, 2):
-        again = simulate_batch(ROBOT, ctrls, SC, drives=drives, t_w=T_W, threads=threads)
+        again = simulate_batch(ROBOT, ctrls, SC, drives=drives, t_w=T_W, threads=threads,
+                               engine="runs")  # fmt: skip
         np.testing.assert_array_equal(again.chattering, whole.chattering)
         np.testing.assert_array_equal(again.qd, whole.qd)
     for b in (0, 3, 5):
-        alone = simulate_batch(ROBOT, ctrls[b], SC, drives=drives[b], t_w=T_W)
+        alone = simulate_batch(ROBOT, ctrls[b], SC, drives=drives[b], t_w=T_W, engine="runs")
         assert alone.summary(0) == whole.summary(b)
         np.testing.assert_array_equal(alone.q[0], whole.q[b])
 
@@ -122,7 +124,7 @@ def test_a_large_batch():
     alphas, d4 = rng.uniform(0.5, 0.95, B), rng.uniform(20, 80, B)
     ctrls = [CTRL.replace(alpha=float(a), delta4=float(d)) for a, d in zip(alphas, d4)]
     drives = [Drive(noise=(1e-5, 1e-4), seed=b) for b in range(B)]
-    batch = simulate_batch(ROBOT, ctrls, sc, drives=drives, t_w=0.01)
+    batch = simulate_batch(ROBOT, ctrls, sc, drives=drives, t_w=0.01, engine="runs")
     assert not batch.diverged.any()
     for b in (0, 1, 100, 254, 255):
         assert_same_run(batch, b, single(ROBOT, ctrls[b], sc, drive=drives[b]), 0.01)

@@ -43,7 +43,7 @@ def test_every_controller_equals_simulate(name):
                     sensor=Sensor(1e-5, "difference", 200.0)), Drive()]  # fmt: skip
     bounds = [Bounds()] * 4 + [Bounds(q=0.1)]  # the last one diverges
     batch = simulate_batch(ROBOT, ctrls, SC, drives=drives, bounds=bounds, trace=[0, 3],
-                           t_w=T_W)  # fmt: skip
+                           t_w=T_W, engine="runs")  # fmt: skip
     assert batch.diverged[4]
     for b in range(5):
         res = single(ROBOT, ctrls[b], SC, drive=drives[b], bounds=bounds[b])
@@ -54,7 +54,8 @@ def test_every_controller_equals_simulate(name):
 def test_plant_step_equal_to_the_control_period():
     c = control.AFoFxNTSM.paper()
     ctrls = [c, c.replace(alpha=0.8), c.replace(delta4=30.0)]
-    batch = simulate_batch(ROBOT, ctrls, SC, dt=1e-4, control_dt=1e-4, t_w=T_W, trace=[2])
+    batch = simulate_batch(ROBOT, ctrls, SC, dt=1e-4, control_dt=1e-4, t_w=T_W, trace=[2],
+                           engine="runs")  # fmt: skip
     for b in range(3):
         res = single(ROBOT, ctrls[b], SC, dt=1e-4, control_dt=1e-4)
         assert_same_run(batch, b, res, T_W, trace=b == 2)
@@ -80,7 +81,7 @@ def test_a_users_own_law_compiled_in_memory():
     c = _UsersPD()
     ctrls = [c, c.replace(kp=c.kp * 2), c]
     drives = [Drive(), Drive(), Drive(noise=(1e-4, 1e-3), seed=3)]
-    batch = simulate_batch(ROBOT, ctrls, SC, drives=drives, t_w=T_W, trace=[1])
+    batch = simulate_batch(ROBOT, ctrls, SC, drives=drives, t_w=T_W, trace=[1], engine="runs")
     for b in range(3):
         res = single(ROBOT, ctrls[b], SC, drive=drives[b])
         assert_same_run(batch, b, res, T_W, trace=b == 1)

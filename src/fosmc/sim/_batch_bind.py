@@ -173,9 +173,13 @@ def lane_driver_source(layout: BatchLayout, n_gains: int) -> list[str]:
     ]  # fmt: skip
 
 
-_LANE_FUNCTIONS = (_lane_template.accel_lanes, _lane_template.rk4_lanes,
-                   _lane_template.accumulate_lanes, _lane_template.lane_tick,
-                   _lane_template._first_violation, _lane_template._flag_violations,
+# The lane template's functions: the loops over the lanes are compiled on their own, with
+# LANE_FASTMATH (contraction only, no reassociation), so that a run rounds alike in the
+# vector body and in the scalar remainder of a loop, whatever the runs around it; the
+# rest (run by run) is inlined into the driver, with the single run's FASTMATH.
+_LANE_LOOPS = (_lane_template.accel_lanes, _lane_template.rk4_lanes,
+               _lane_template.accumulate_lanes, _lane_template._flag_violations)  # fmt: skip
+_LANE_FUNCTIONS = (*_LANE_LOOPS, _lane_template.lane_tick, _lane_template._first_violation,
                    _lane_template._stop, _lane_template._record,
                    _lane_template.lanes_loop)  # fmt: skip
 
@@ -226,14 +230,19 @@ def source(kernels: dict, layout: BatchLayout, cached: bool, twins: tuple | None
     n_gains = 0 if layout.gains is None else len(layout.gains._fields)
     if twins is not None:
         lines += ["from fosmc.sim._lane_template import Lanes, WS_Q, WS_QD, WS_TAU, WS_S, "
-                  "WT_COUNT, WT_FIRST, WT_PREV",
+                  "WT_COUNT, WT_FIRST, WT_PREV, LANE_FASTMATH",
                   "from fosmc.sim._lane_kernels import " + ", ".join(
                       f"{t} as _{r}" for t, r in zip(twins, LANE_ROLES, strict=True))]  # fmt: skip
         lines += ["", "", inspect.getsource(_template.control_tick),
                   "_tick = njit(inline='always')(control_tick)"]  # fmt: skip
         for f in _LANE_FUNCTIONS:
-            lines += ["", "", inspect.getsource(f),
-                      f"{f.__name__} = njit(inline='always')({f.__name__})"]  # fmt: skip
+            jit = (
+                "njit(fastmath=LANE_FASTMATH, error_model='numpy', nogil=True, _nrt=False, "
+                f"cache={cached})"
+                if f in _LANE_LOOPS
+                else "njit(inline='always')"
+            )
+            lines += ["", "", inspect.getsource(f), f"{f.__name__} = {jit}({f.__name__})"]
         lines += [x.format(cached=cached) for x in lane_driver_source(layout, n_gains)]
         lines.append("")
         return "\n".join(lines)
@@ -285,8 +294,9 @@ def _generated(kernels: dict, layout: BatchLayout, directory: Path, twins: tuple
 
 
 @functools.cache
-def batch_loop_for(fwd, law, nominal, mass_bias, ref, ext, layout: BatchLayout,
-                   twins: tuple | None = None):
+def batch_loop_for(
+    fwd, law, nominal, mass_bias, ref, ext, layout: BatchLayout, twins: tuple | None = None
+):
     """The compiled ``run_batch`` for one set of kernels and one controller layout.
 
     Parameters

@@ -3,7 +3,7 @@
 The lane engine (:mod:`fosmc.sim._lane_template`) integrates the plants of a
 chunk of runs together, each quantity an array (rows, W) whose last index is
 the run (the lane), so that LLVM vectorises the loop over the lanes. Its
-kernels read lane ``l`` of those arrays and return scalars; they call no
+kernels read lane ``ln`` of those arrays and return scalars; they call no
 libm function (:func:`fosmc.sim.lane_math.sincos` instead), allocate
 nothing and never raise, so that the loop around them has no call, no exit
 and no branch LLVM cannot turn into a select.
@@ -16,7 +16,8 @@ repeats in the same order (only the sines and cosines differ, within 2 ulp):
 - :func:`paper_external_lane`: :func:`fosmc.scenarios.paper_external` (τ_f + τ_d of
   Section 5); :func:`no_external_lane`: :func:`fosmc.scenarios.no_external`;
 - :func:`sinusoid_reference_lanes`: :func:`fosmc.scenarios.sinusoid_reference`
-  (every lane at once: it is called once a step).
+  (every lane at once: it is called once a step, compiled on its own with
+  the lane loops' flags, :data:`fosmc.sim._lane_template.LANE_FASTMATH`).
 
 :data:`LANE_TWINS` maps a scalar kernel's qualified name to its twin's name;
 a batch whose kernels all have twins runs on the lane engine.
@@ -61,24 +62,25 @@ def _sign(v):
 
 
 @njit(cache=True, fastmath=_FM, inline="always")
-def _column(P, l):
-    """Lane ``l`` of the AKB parameter rows (37, W) as a tuple (no array view, no refcount)."""
-    return (P[0, l], P[1, l], P[2, l], P[3, l], P[4, l], P[5, l], P[6, l], P[7, l], P[8, l],
-            P[9, l], P[10, l], P[11, l], P[12, l], P[13, l], P[14, l], P[15, l], P[16, l],
-            P[17, l], P[18, l], P[19, l], P[20, l], P[21, l], P[22, l], P[23, l], P[24, l],
-            P[25, l], P[26, l], P[27, l], P[28, l], P[29, l], P[30, l], P[31, l], P[32, l],
-            P[33, l], P[34, l], P[35, l], P[36, l])  # fmt: skip
+def _column(P, ln):
+    """Lane ``ln`` of the AKB parameter rows (37, W) as a tuple (no array view, no refcount)."""
+    return (P[0, ln], P[1, ln], P[2, ln], P[3, ln], P[4, ln], P[5, ln], P[6, ln], P[7, ln],
+            P[8, ln], P[9, ln], P[10, ln], P[11, ln], P[12, ln], P[13, ln], P[14, ln], P[15, ln],
+            P[16, ln], P[17, ln], P[18, ln], P[19, ln], P[20, ln], P[21, ln], P[22, ln],
+            P[23, ln], P[24, ln], P[25, ln], P[26, ln], P[27, ln], P[28, ln], P[29, ln],
+            P[30, ln], P[31, ln], P[32, ln], P[33, ln], P[34, ln], P[35, ln],
+            P[36, ln])  # fmt: skip
 
 
 @njit(cache=True, fastmath=_FM, inline="always")
-def akb_accel_lane(P, l, q0, q1, q2, v0, v1, v2, f0, f1, f2):
-    """q̈ of the AKB PUMA (lane ``l`` of ``P``) under the joint torques f; (x0, x1, x2, ok).
+def akb_accel_lane(P, ln, q0, q1, q2, v0, v1, v2, f0, f1, f2):
+    """q̈ of the AKB PUMA (lane ``ln`` of ``P``) under the joint torques f; (x0, x1, x2, ok).
 
     The arithmetic of ``akb_forward_dynamics`` with ``forward_kernel``: friction
     B q̇ + T_c sign(q̇) off f, then M⁻¹ (f - C q̇ - G). ``ok`` is False where that
     kernel raises (M not positive definite); the lane loop then stores NaN.
     """
-    c = _column(P, l)
+    c = _column(P, ln)
     g0 = f0 - (c[P_VISCOUS] * v0 + c[P_COULOMB] * _sign(v0))
     g1 = f1 - (c[P_VISCOUS + 1] * v1 + c[P_COULOMB + 1] * _sign(v1))
     g2 = f2 - (c[P_VISCOUS + 2] * v2 + c[P_COULOMB + 2] * _sign(v2))
@@ -92,9 +94,9 @@ def akb_accel_lane(P, l, q0, q1, q2, v0, v1, v2, f0, f1, f2):
 
 
 @njit(cache=True, inline="always")
-def paper_external_lane(t, E, l, q0, q1, q2, v0, v1, v2):
-    """τ_f + τ_d of Section 5 for lane ``l`` (``E`` (2, W) the two scales): a 3-tuple, N m."""
-    kf, kd = E[0, l], E[1, l]
+def paper_external_lane(t, E, ln, q0, q1, q2, v0, v1, v2):
+    """τ_f + τ_d of Section 5 for lane ``ln`` (``E`` (2, W) the two scales): a 3-tuple, N m."""
+    kf, kd = E[0, ln], E[1, ln]
     s0 = sincos(3.0 * q0)[0]
     s1 = sincos(2.0 * q1)[0]
     s2 = sincos(q2)[0]
@@ -104,12 +106,12 @@ def paper_external_lane(t, E, l, q0, q1, q2, v0, v1, v2):
 
 
 @njit(cache=True, inline="always")
-def no_external_lane(t, E, l, q0, q1, q2, v0, v1, v2):
+def no_external_lane(t, E, ln, q0, q1, q2, v0, v1, v2):
     """No uncertainty and no disturbance: (0, 0, 0)."""
     return 0.0, 0.0, 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, fastmath={"contract"}, error_model="numpy", nogil=True)
 def sinusoid_reference_lanes(t, R, QR, QDR, QDDR):
     """q_d, q̇_d, q̈_d of :func:`fosmc.scenarios.sinusoid_reference` for every lane at t.
 
@@ -117,11 +119,10 @@ def sinusoid_reference_lanes(t, R, QR, QDR, QDDR):
     """
     n, W = QR.shape[0], QR.shape[1]
     for i in range(n):
-        for l in range(W):
-            w = R[0, l]
-            a, ph, b = R[1 + i, l], R[1 + n + i, l], R[1 + 2 * n + i, l]
+        for ln in range(W):
+            w = R[0, ln]
+            a, ph, b = R[1 + i, ln], R[1 + n + i, ln], R[1 + 2 * n + i, ln]
             s, c = sincos(w * t + ph)
-            QR[i, l] = a * c + b
-            QDR[i, l] = -a * w * s
-            QDDR[i, l] = -a * w * w * c
-
+            QR[i, ln] = a * c + b
+            QDR[i, ln] = -a * w * s
+            QDDR[i, ln] = -a * w * w * c

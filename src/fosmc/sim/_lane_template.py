@@ -16,9 +16,13 @@ delay), the divergence checks of a run that failed, and the traces.
 
 The order of every operation is ``run_one``'s, so a run of the lane engine
 differs from :func:`fosmc.simulate` only by the sines and cosines (within 2
-ulp, :mod:`fosmc.sim.lane_math`) and by how LLVM contracts and vectorises
-(fast-math): to rounding, not to the bit (the measured agreement:
-:mod:`fosmc.sim.batch`). A run that diverges stops at once, as in
+ulp, :mod:`fosmc.sim.lane_math`) and by fast-math (the loops over the lanes
+contract to FMAs but do not reassociate, :data:`LANE_FASTMATH`; the single
+run's plant may reassociate): to rounding, not to the bit (the measured
+agreement: :mod:`fosmc.sim.batch`). Without reassociation, a lane rounds
+alike in a loop's vector body and in its scalar remainder, so a run's
+numbers do not depend on the runs around it, the chunks or the threads. A
+run that diverges stops at once, as in
 ``run_one``: its status, step and state are stored, and its lane is set to
 rest (zeros), so the lane loops go on over finite numbers.
 
@@ -41,6 +45,9 @@ from ._batch_template import SAT_TOL, STARTUP, STEADY
 from ._template import NONFINITE, OK, Q_BOUND, TAU_BOUND
 
 _fwd_lane = _ext_lane = _ref_lanes = _tick = _lane_tick = None
+# The flags of the loops over the lanes: contraction (FMA) but no reassociation, so that LLVM
+# rounds a lane alike in a loop's vector body and in its scalar remainder.
+LANE_FASTMATH = {"contract"}
 
 # The fields of fosmc.sim._template.Workspace that the lane loop reads by index (W[...][b]).
 WS_Q, WS_QD, WS_TAU, WS_S = 0, 1, 2, 3
@@ -84,43 +91,43 @@ class Lanes(NamedTuple):
 
 def accel_lanes(t, L, QT, QDT, OUT):
     """q̈ of every lane's plant at (QT, QDT) under L.TAU + τ_f + τ_d, into OUT (3, W)."""
-    for l in range(QT.shape[1]):
-        q0, q1, q2 = QT[0, l], QT[1, l], QT[2, l]
-        v0, v1, v2 = QDT[0, l], QDT[1, l], QDT[2, l]
-        e0, e1, e2 = _ext_lane(t, L.E, l, q0, q1, q2, v0, v1, v2)
-        x0, x1, x2, ok = _fwd_lane(L.P, l, q0, q1, q2, v0, v1, v2,
-                                   e0 + L.TAU[0, l], e1 + L.TAU[1, l], e2 + L.TAU[2, l])  # fmt: skip
+    for ln in range(QT.shape[1]):
+        q0, q1, q2 = QT[0, ln], QT[1, ln], QT[2, ln]
+        v0, v1, v2 = QDT[0, ln], QDT[1, ln], QDT[2, ln]
+        e0, e1, e2 = _ext_lane(t, L.E, ln, q0, q1, q2, v0, v1, v2)
+        f0, f1, f2 = e0 + L.TAU[0, ln], e1 + L.TAU[1, ln], e2 + L.TAU[2, ln]
+        x0, x1, x2, ok = _fwd_lane(L.P, ln, q0, q1, q2, v0, v1, v2, f0, f1, f2)
         nan = 0.0 if ok else np.nan  # one select (three would stop the vectoriser)
-        OUT[0, l] = x0 + nan
-        OUT[1, l] = x1 + nan
-        OUT[2, l] = x2 + nan
+        OUT[0, ln] = x0 + nan
+        OUT[1, ln] = x1 + nan
+        OUT[2, ln] = x2 + nan
 
 
 def rk4_lanes(t, dt, L):
     """One RK4 step of every lane (``run_one``'s stages, in its order)."""
     n, W = L.Q.shape[0], L.Q.shape[1]
     for i in range(n):
-        for l in range(W):
-            L.QT[i, l] = L.Q[i, l]
-            L.QDT[i, l] = L.QD[i, l]
+        for ln in range(W):
+            L.QT[i, ln] = L.Q[i, ln]
+            L.QDT[i, ln] = L.QD[i, ln]
     for st in range(4):
         c = 0.0 if st == 0 else (1.0 if st == 3 else 0.5)  # RK4 nodes 0, ½, ½, 1
         accel_lanes(t + c * dt, L, L.QT, L.QDT, L.KV[st])
         for i in range(n):
-            for l in range(W):
-                L.KQ[st, i, l] = L.QDT[i, l]
+            for ln in range(W):
+                L.KQ[st, i, ln] = L.QDT[i, ln]
         if st < 3:
             cn = 1.0 if st == 2 else 0.5
             for i in range(n):
-                for l in range(W):
-                    L.QT[i, l] = L.Q[i, l] + cn * dt * L.KQ[st, i, l]
-                    L.QDT[i, l] = L.QD[i, l] + cn * dt * L.KV[st, i, l]
+                for ln in range(W):
+                    L.QT[i, ln] = L.Q[i, ln] + cn * dt * L.KQ[st, i, ln]
+                    L.QDT[i, ln] = L.QD[i, ln] + cn * dt * L.KV[st, i, ln]
     for i in range(n):
-        for l in range(W):
-            L.Q[i, l] += dt / 6.0 * (L.KQ[0, i, l] + 2.0 * L.KQ[1, i, l] + 2.0 * L.KQ[2, i, l]
-                                     + L.KQ[3, i, l])  # fmt: skip
-            L.QD[i, l] += dt / 6.0 * (L.KV[0, i, l] + 2.0 * L.KV[1, i, l] + 2.0 * L.KV[2, i, l]
-                                      + L.KV[3, i, l])  # fmt: skip
+        for ln in range(W):
+            L.Q[i, ln] += dt / 6.0 * (L.KQ[0, i, ln] + 2.0 * L.KQ[1, i, ln] + 2.0 * L.KQ[2, i, ln]
+                                     + L.KQ[3, i, ln])  # fmt: skip
+            L.QD[i, ln] += dt / 6.0 * (L.KV[0, i, ln] + 2.0 * L.KV[1, i, ln] + 2.0 * L.KV[2, i, ln]
+                                      + L.KV[3, i, ln])  # fmt: skip
 
 
 def accumulate_lanes(L, win, k, t):
@@ -129,21 +136,21 @@ def accumulate_lanes(L, win, k, t):
     The same sums in the same order per lane, with the lanes innermost.
     """
     n, W = L.Q.shape[0], L.Q.shape[1]
-    for l in range(W):
-        L.ysum[l] = 0.0
-        L.anysat[l] = 0.0
+    for ln in range(W):
+        L.ysum[ln] = 0.0
+        L.anysat[ln] = 0.0
     for i in range(n):
-        for l in range(W):
-            L.ysum[l] += L.TAU[i, l] * L.TAU[i, l]
+        for ln in range(W):
+            L.ysum[ln] += L.TAU[i, ln] * L.TAU[i, ln]
     for i in range(n):
-        for l in range(W):
-            e = L.Q[i, l] - L.QR[i, l]
-            L.last_above[i, l] = k if abs(e) >= win.settle else L.last_above[i, l]
-            sat = abs(L.TAU[i, l]) >= L.tmax[i, l] * (1.0 - SAT_TOL)
-            L.saturated[i, l] += 1.0 if sat else 0.0
-            L.anysat[l] = 1.0 if sat else L.anysat[l]
-    for l in range(W):
-        L.saturated[n, l] += L.anysat[l]
+        for ln in range(W):
+            e = L.Q[i, ln] - L.QR[i, ln]
+            L.last_above[i, ln] = k if abs(e) >= win.settle else L.last_above[i, ln]
+            sat = abs(L.TAU[i, ln]) >= L.tmax[i, ln] * (1.0 - SAT_TOL)
+            L.saturated[i, ln] += 1.0 if sat else 0.0
+            L.anysat[ln] = 1.0 if sat else L.anysat[ln]
+    for ln in range(W):
+        L.saturated[n, ln] += L.anysat[ln]
     for w in range(3):
         if w == STARTUP and not t < win.t_w:
             continue
@@ -151,30 +158,30 @@ def accumulate_lanes(L, win, k, t):
             continue
         tp = L.wt[w, WT_PREV]
         for i in range(n):
-            for l in range(W):
-                e = L.Q[i, l] - L.QR[i, l]
-                L.sse[w, i, l] += e * e
-                a = abs(L.TAU[i, l])
-                L.peak[w, i, l] = a if a > L.peak[w, i, l] else L.peak[w, i, l]
+            for ln in range(W):
+                e = L.Q[i, ln] - L.QR[i, ln]
+                L.sse[w, i, ln] += e * e
+                a = abs(L.TAU[i, ln])
+                L.peak[w, i, ln] = a if a > L.peak[w, i, ln] else L.peak[w, i, ln]
             if tp >= 0.0:
-                for l in range(W):
-                    L.tv[w, i, l] += abs(L.TAU[i, l] - L.prev[i, l])
+                for ln in range(W):
+                    L.tv[w, i, ln] += abs(L.TAU[i, ln] - L.prev[i, ln])
         if tp >= 0.0:
-            for l in range(W):
-                L.effort[w, l] += (t - tp) * (L.ysum[l] + L.prev[n, l]) / 2.0
+            for ln in range(W):
+                L.effort[w, ln] += (t - tp) * (L.ysum[ln] + L.prev[n, ln]) / 2.0
         else:
             L.wt[w, WT_FIRST] = t
         L.wt[w, WT_COUNT] += 1.0
         L.wt[w, WT_PREV] = t
     for i in range(n):
-        for l in range(W):
-            L.prev[i, l] = L.TAU[i, l]
-    for l in range(W):
-        L.prev[n, l] = L.ysum[l]
+        for ln in range(W):
+            L.prev[i, ln] = L.TAU[i, ln]
+    for ln in range(W):
+        L.prev[n, ln] = L.ysum[ln]
 
 
-def lane_tick(tick, sensing, act, L, l, first, period, ws):
-    """One control period of lane ``l``: ``run_one``'s measurement, tick, saturation and delay.
+def lane_tick(tick, sensing, act, L, ln, first, period, ws):
+    """One control period of lane ``ln``: ``run_one``'s measurement, tick, saturation and delay.
 
     ``tick`` and ``ws`` are the run's :class:`~fosmc.sim.tick.TickState` and
     :class:`~fosmc.sim._template.Workspace`; the applied torque goes to
@@ -188,8 +195,8 @@ def lane_tick(tick, sensing, act, L, l, first, period, ws):
     res, alpha = sensing.resolution, sensing.alpha
     tau_max, delay = act.tau_max, act.delay
     for i in range(n):
-        q[i], qd[i] = L.Q[i, l], L.QD[i, l]
-        qr[i], qdr[i], qddr[i] = L.QR[i, l], L.QDR[i, l], L.QDDR[i, l]
+        q[i], qd[i] = L.Q[i, ln], L.QD[i, ln]
+        qr[i], qdr[i], qddr[i] = L.QR[i, ln], L.QDR[i, ln], L.QDDR[i, ln]
     for i in range(n):  # measurement: encoder, velocity (no noise: nq = nv = 0)
         nq, nv = 0.0, 0.0
         qi = q[i]
@@ -218,56 +225,56 @@ def lane_tick(tick, sensing, act, L, l, first, period, ws):
             pending[i] = cmd[i]
         else:
             tau[i] = cmd[i]
-        L.TAU[i, l] = tau[i]
+        L.TAU[i, ln] = tau[i]
 
 
-def _first_violation(L, l):
-    """``run_one``'s status for lane ``l``'s sample: the first failed check, joint by joint."""
+def _first_violation(L, ln):
+    """``run_one``'s status for lane ``ln``'s sample: the first failed check, joint by joint."""
     for i in range(L.Q.shape[0]):
-        q, qd, tau = L.Q[i, l], L.QD[i, l], L.TAU[i, l]
+        q, qd, tau = L.Q[i, ln], L.QD[i, ln], L.TAU[i, ln]
         if not (np.isfinite(q) and np.isfinite(qd) and np.isfinite(tau)):
             return NONFINITE
-        if abs(q - L.QR[i, l]) > L.qb[l]:
+        if abs(q - L.QR[i, ln]) > L.qb[ln]:
             return Q_BOUND
-        if abs(tau) > L.taub[l]:
+        if abs(tau) > L.taub[ln]:
             return TAU_BOUND
     return OK
 
 
 def _flag_violations(L):
-    """L.bad[l] = 1 where lane l's sample fails a check; the number of such live lanes."""
+    """L.bad[ln] = 1 where lane l's sample fails a check; the number of such live lanes."""
     n, W = L.Q.shape[0], L.Q.shape[1]
-    for l in range(W):
-        L.bad[l] = 0
+    for ln in range(W):
+        L.bad[ln] = 0
     for i in range(n):
-        for l in range(W):
-            q, qd, tau = L.Q[i, l], L.QD[i, l], L.TAU[i, l]
+        for ln in range(W):
+            q, qd, tau = L.Q[i, ln], L.QD[i, ln], L.TAU[i, ln]
             ok = (abs(q) < np.inf and abs(qd) < np.inf and abs(tau) < np.inf
-                  and abs(q - L.QR[i, l]) <= L.qb[l] and abs(tau) <= L.taub[l])  # fmt: skip
-            L.bad[l] |= 0 if ok else 1
+                  and abs(q - L.QR[i, ln]) <= L.qb[ln] and abs(tau) <= L.taub[ln])  # fmt: skip
+            L.bad[ln] |= 0 if ok else 1
     count = 0
-    for l in range(W):
-        count += L.bad[l] * L.alive[l]
+    for ln in range(W):
+        count += L.bad[ln] * L.alive[ln]
     return count
 
 
-def _stop(L, l, b, k, status, W, STATUS, KDIV):
-    """Lane ``l`` (run b) diverged at step k: store its status, step and state; rest the lane."""
+def _stop(L, ln, b, k, status, W, STATUS, KDIV):
+    """Lane ``ln`` (run b) diverged at step k: store its status, step and state; rest the lane."""
     STATUS[b] = status
     KDIV[b] = k
     for i in range(L.Q.shape[0]):
-        W[WS_Q][b, i], W[WS_QD][b, i], W[WS_TAU][b, i] = L.Q[i, l], L.QD[i, l], L.TAU[i, l]
-        L.Q[i, l], L.QD[i, l], L.TAU[i, l] = 0.0, 0.0, 0.0
-    L.alive[l] = 0
+        W[WS_Q][b, i], W[WS_QD][b, i], W[WS_TAU][b, i] = L.Q[i, ln], L.QD[i, ln], L.TAU[i, ln]
+        L.Q[i, ln], L.QD[i, ln], L.TAU[i, ln] = 0.0, 0.0, 0.0
+    L.alive[ln] = 0
 
 
-def _record(L, l, b, k, t, TR, W):
+def _record(L, ln, b, k, t, TR, W):
     """Sample k of a traced lane into its trace slot (``run_one``'s ``Trace``, but A)."""
-    j = L.traced[l]
+    j = L.traced[ln]
     TR[0][j, k] = t
     for i in range(L.Q.shape[0]):
-        TR[1][j, k, i], TR[2][j, k, i], TR[3][j, k, i] = L.Q[i, l], L.QD[i, l], L.QR[i, l]
-        TR[4][j, k, i], TR[5][j, k, i] = L.TAU[i, l], W[WS_S][b, i]
+        TR[1][j, k, i], TR[2][j, k, i], TR[3][j, k, i] = L.Q[i, ln], L.QD[i, ln], L.QR[i, ln]
+        TR[4][j, k, i], TR[5][j, k, i] = L.TAU[i, ln], W[WS_S][b, i]
 
 
 def lanes_loop(bm, timing, win, bd, G, C, LC, S, LS, AD, TR, W, STATUS, KDIV, L, lo):
@@ -283,31 +290,31 @@ def lanes_loop(bm, timing, win, bd, G, C, LC, S, LS, AD, TR, W, STATUS, KDIV, L,
         wait -= 1
         if wait < 0 and k < n_steps:
             wait = ratio - 1
-            for l in range(nl):
-                if L.alive[l]:
-                    _lane_tick(bm, bd, G, C, LC, S, LS, AD, W, L, lo + l, l, first, period)
+            for ln in range(nl):
+                if L.alive[ln]:
+                    _lane_tick(bm, bd, G, C, LC, S, LS, AD, W, L, lo + ln, ln, first, period)
             first = False
-        for l in range(nl):
-            if L.traced[l] >= 0 and L.alive[l]:
-                _record(L, l, lo + l, k, t, TR, W)
+        for ln in range(nl):
+            if L.traced[ln] >= 0 and L.alive[ln]:
+                _record(L, ln, lo + ln, k, t, TR, W)
         if _flag_violations(L) > 0:
-            for l in range(nl):
-                if L.bad[l] and L.alive[l]:
-                    _stop(L, l, lo + l, k, _first_violation(L, l), W, STATUS, KDIV)
-        for l in range(nl):
-            if L.traced[l] >= 0 and L.alive[l]:
-                j, b = L.traced[l], lo + l
+            for ln in range(nl):
+                if L.bad[ln] and L.alive[ln]:
+                    _stop(L, ln, lo + ln, k, _first_violation(L, ln), W, STATUS, KDIV)
+        for ln in range(nl):
+            if L.traced[ln] >= 0 and L.alive[ln]:
+                j, b = L.traced[ln], lo + ln
                 for m in range(AD.shape[1]):
                     TR[6][j, k, m] = AD[b, m]
         accumulate_lanes(L, win, k, t)
         if k == n_steps:
             break
         rk4_lanes(t, dt, L)
-    for l in range(nl):
-        if L.alive[l]:
-            b = lo + l
+    for ln in range(nl):
+        if L.alive[ln]:
+            b = lo + ln
             STATUS[b] = OK
             KDIV[b] = n_steps
             for i in range(n):
-                W[WS_Q][b, i], W[WS_QD][b, i] = L.Q[i, l], L.QD[i, l]
-                W[WS_TAU][b, i] = L.TAU[i, l]
+                W[WS_Q][b, i], W[WS_QD][b, i] = L.Q[i, ln], L.QD[i, ln]
+                W[WS_TAU][b, i] = L.TAU[i, ln]

@@ -490,4 +490,4 @@ def simulate_batch(
     m = finish(acc, status, n_steps, first.dt)
     return BatchResult(status, kdiv, ws[0], ws[1], ws[2], first.dt, n_steps * first.dt, t_w,
                        settle, m["rms"], m["peak_tau"], m["chattering"], m["effort"],
-                       m["settling"], m["saturated"], traces, loops)  # fmt: skip
+                       m["settling"], m["saturated"], traces, loops, AD)  # fmt: skip

@@ -61,6 +61,9 @@ class BatchResult:
         The full result of each run that asked for it and did not diverge.
     loops : list of ClosedLoop
         Each run's checked settings (:meth:`settings` gives them as plain data).
+    adaptive : ndarray (B, k)
+        Each run's adaptive estimates at its last step (the last row of
+        :attr:`SimulationResult.adaptive`); k = 0 for a law without any.
     """
 
     status: np.ndarray
@@ -80,6 +83,7 @@ class BatchResult:
     saturated: np.ndarray
     traces: dict[int, SimulationResult]
     loops: list = dataclasses.field(repr=False)
+    adaptive: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0, 0)), repr=False)
 
     def __len__(self) -> int:
         """The number of runs B."""

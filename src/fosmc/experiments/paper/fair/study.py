@@ -15,13 +15,15 @@ from typing import Any
 
 from .... import control, metrics, robots, scenarios
 from ....sim import SimulationDiverged
+from ....sim.batch import ENGINES, simulate_batch
 from ....sim.memory import format_bytes, memory_limit
 from ....simulation import simulate
 from ...runs.executors import quiet_interrupted_trials
 from .fronts import _objectives
 from .space import PROPOSED, SPACES, build_controller, paper_params
 
-__all__ = ["STARTUP_SLACK", "FairSettings", "evaluate", "run_study", "startup_cap"]
+__all__ = ["STARTUP_SLACK", "FairSettings", "evaluate", "evaluate_batch", "run_study",
+           "startup_cap"]  # fmt: skip
 
 # The start-up torque is no objective (its one-sample impulse at t = 0 is an artifact of the
 # singular RL term), but it is bounded: no gains may use more start-up torque than the
@@ -52,6 +54,12 @@ class FairSettings:
         Bound on the start-up peak torque (window [0, t_w)), N m, for every trial
         (a constraint of NSGA-II). Default: (1 + :data:`STARTUP_SLACK`) times the
         start-up peak of the proposed method's ``.paper()`` gains in that case.
+    engine : {"auto", "lanes", "runs", "simulate"}, default "auto"
+        How each generation's trials are simulated: as one batch of
+        :func:`fosmc.simulate_batch` with that engine (``"auto"``: the lane
+        engine, equal to :func:`fosmc.simulate` to rounding; ``"runs"``: one
+        run at a time, equal to it to the bit), or ``"simulate"``: each by
+        :func:`fosmc.simulate` (the search before the batch engine).
     """
 
     horizon: float = 20.0
@@ -63,8 +71,12 @@ class FairSettings:
     seed: int = 0
     tolerance: float = 0.05
     startup_cap: float | None = None
+    engine: str = "auto"
 
     def __post_init__(self) -> None:
+        if self.engine not in (*ENGINES, "simulate"):
+            raise ValueError(f"engine must be one of {(*ENGINES, 'simulate')}, got "
+                             f"{self.engine!r}")  # fmt: skip
         for k in ("horizon", "dt", "control_dt", "t_w", "tolerance"):
             v = getattr(self, k)
             if (
@@ -145,6 +157,57 @@ def evaluate(
     return out
 
 
+def evaluate_batch(
+    ctrls: list[control.Controller],
+    case: int,
+    *,
+    horizon: float = 20.0,
+    dt: float = 1e-4,
+    control_dt: float = 1e-3,
+    t_w: float = metrics.T_W,
+    engine: str = "auto",
+    threads: int | None = None,
+) -> list[dict[str, Any]]:
+    """:func:`evaluate` of each of ``ctrls`` (one law), simulated as one batch.
+
+    Parameters
+    ----------
+    ctrls : list of Controller
+        Gains of one controller class.
+    case : {1, 2}
+        The paper's case.
+    horizon, dt, control_dt, t_w : float
+        As for :func:`evaluate`.
+    engine : {"auto", "lanes", "runs", "simulate"}
+        As for :func:`fosmc.simulate_batch`; ``"simulate"``: :func:`evaluate` of each.
+    threads : int, optional
+        Threads of the batch (default: every core).
+
+    Returns
+    -------
+    list of dict
+        What :func:`evaluate` returns for each controller, in order (its
+        metrics to rounding with the lane engine; the diverged runs' ``reason``
+        names the reason, time and step as :class:`~fosmc.sim.SimulationDiverged`).
+    """
+    if engine == "simulate":
+        return [evaluate(c, case, horizon=horizon, dt=dt, control_dt=control_dt, t_w=t_w)
+                for c in ctrls]  # fmt: skip
+    sc = scenarios.paper_case(case, horizon)
+    batch = simulate_batch(robots.Puma560(), list(ctrls), sc, dt=dt, control_dt=control_dt,
+                           t_w=t_w, engine=engine, threads=threads)  # fmt: skip
+    out: list[dict[str, Any]] = []
+    for b in range(len(batch)):
+        err = batch.error(b)
+        if err is not None:
+            out.append({"status": "diverged", "reason": str(err)})
+            continue
+        m: dict[str, Any] = {"status": "ok", **batch.summary(b)}
+        m["l_hat_final"] = [float(v) for v in batch.adaptive[b]]
+        out.append(m)
+    return out
+
+
 def run_study(
     name: str,
     case: int,
@@ -173,6 +236,17 @@ def run_study(
     list of dict
         ``{"trial", "params", "metrics"}`` in trial order. The first trial is
         ``.paper()`` (clipped into the box).
+
+    Notes
+    -----
+    The trials are asked a generation (``settings.population``) at a time
+    (the first round also holds the enqueued paper trial, which belongs to no
+    generation), simulated as one batch (:func:`evaluate_batch`), and told in
+    the order asked before the next generation is asked. NSGA-II samples a
+    generation from the one before it only, so these are the trials of the
+    sequential search (``study.optimize``) with the same seed: with
+    ``engine="runs"`` or ``"simulate"`` the records are equal to the bit
+    (``tests/experiments/paper/test_fair_batch.py``).
     """
     import optuna
 
@@ -189,18 +263,25 @@ def run_study(
            "t_w": settings.t_w}  # fmt: skip
     cap = startup_cap(case, settings)
 
-    def objective(trial):
-        params = {k: trial.suggest_float(k, p.lo, p.hi, log=p.log) for k, p in space.items()}
-        m = evaluate(build_controller(name, params), case, **sim)
-        m["startup_cap"] = cap
-        records.append({"trial": trial.number, "params": params, "metrics": m})
-        excess = m["peak_tau_startup"] - cap if m["status"] == "ok" else 1e9
-        trial.set_constraint("startup_peak", excess)
-        if progress is not None:
-            progress(len(records), total)
-        return _objectives(m)
-
-    study.optimize(objective, n_trials=total)
+    done = 0
+    while done < total:
+        # The enqueued paper trial belongs to no generation of NSGA-II: the first round is it
+        # and generation 0, so that every later round is one generation.
+        size = settings.population + (1 if done == 0 else 0)
+        trials = [study.ask() for _ in range(min(size, total - done))]
+        params = [{k: t.suggest_float(k, p.lo, p.hi, log=p.log) for k, p in space.items()}
+                  for t in trials]  # fmt: skip
+        scored = evaluate_batch([build_controller(name, p) for p in params], case,
+                                engine=settings.engine, **sim)  # fmt: skip
+        for t, p, m in zip(trials, params, scored, strict=True):  # told in the order asked
+            m["startup_cap"] = cap
+            records.append({"trial": t.number, "params": p, "metrics": m})
+            excess = m["peak_tau_startup"] - cap if m["status"] == "ok" else 1e9
+            t.set_constraint("startup_peak", excess)
+            study.tell(t, _objectives(m))
+            done += 1
+            if progress is not None:
+                progress(len(records), total)
     return records
 
 
