@@ -41,7 +41,16 @@ MODULES = _modules()
 # simulator, the controllers and what stands on both, the front door, the studies,
 # and what serves them to a user.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("_validation", "_inline", "_kernel_params", "_io", "_extras", "_progress", "_numba_env"),
+    (
+        "_validation",
+        "_inline",
+        "_kernel_params",
+        "_io",
+        "_extras",
+        "_progress",
+        "_numba_env",
+        "_lane_math",
+    ),
     ("fractional", "robots", "law", "ideal_sliding"),
     ("scenarios",),
     ("sim",),

@@ -85,3 +85,41 @@ def test_a_users_own_law_compiled_in_memory():
     for b in range(3):
         res = single(ROBOT, ctrls[b], SC, drive=drives[b])
         assert_same_run(batch, b, res, T_W, trace=b == 1)
+
+
+# The lane engine (engine="lanes"): its sines are fosmc._lane_math's, so a run equals the
+# single run to rounding (tests/sim/test_lane_engine.py). Over a short horizon, before any
+# law's chattering can amplify rounding (ATDENTSM's paper gains do from ~0.08 s on, to the
+# percent level by 0.6 s: docs/speed.md), every law is checked to LANE_*_RTOL.
+H_LANES, T_W_LANES = 0.05, 0.02
+SC_LANES = scenarios.paper_case(2, H_LANES)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", control.available())
+def test_every_controller_on_the_lane_engine_equals_simulate(name):
+    from .test_lane_engine import LANE_METRIC_RTOL, LANE_TRAJ_RTOL
+
+    c = control.get(name).paper()
+    ctrls = [c, _variant(c), c, c]
+    real = Drive(tau_max=(60.0, 90.0, 40.0), delay=1, sensor=Sensor(1e-5, "difference", 200.0))
+    drives = [Drive(), Drive(), real, Drive()]
+    bounds = [Bounds()] * 3 + [Bounds(q=0.1)]
+    batch = simulate_batch(ROBOT, ctrls, SC_LANES, drives=drives, bounds=bounds, trace=[0, 2],
+                           t_w=T_W_LANES, engine="lanes")  # fmt: skip
+    for b in range(4):
+        res = single(ROBOT, ctrls[b], SC_LANES, drive=drives[b], bounds=bounds[b])
+        assert_same_run(batch, b, res, T_W_LANES, trace=b in (0, 2), traj_rtol=LANE_TRAJ_RTOL,
+                        metric_rtol=LANE_METRIC_RTOL)  # fmt: skip
+
+
+@pytest.mark.slow
+def test_a_users_own_law_on_the_lane_engine():
+    from .test_lane_engine import LANE_METRIC_RTOL, LANE_TRAJ_RTOL
+
+    c = _UsersPD()
+    ctrls = [c, c.replace(kp=c.kp * 2), c]
+    batch = simulate_batch(ROBOT, ctrls, SC, t_w=T_W, trace=[1], engine="lanes")
+    for b in range(3):
+        assert_same_run(batch, b, single(ROBOT, ctrls[b], SC), T_W, trace=b == 1,
+                        traj_rtol=LANE_TRAJ_RTOL, metric_rtol=LANE_METRIC_RTOL)  # fmt: skip

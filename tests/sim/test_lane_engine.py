@@ -3,7 +3,7 @@
 One controller class (AFoFxNTSM, the paper's) and the paper's scenario functions,
 so that the module compiles one lane driver; every controller is in
 test_lane_engine_controllers.py (slow). The lane engine's sines and cosines are
-fosmc.sim.lane_math's (within 2 ulp of libm's), so a run differs from the single
+fosmc._lane_math's (within 2 ulp of libm's), so a run differs from the single
 run by rounding, which the closed loop carries along: the bounds below are
 those of tests/sim/_batch_helpers.py widened to LANE_TRAJ_RTOL and
 LANE_METRIC_RTOL (measured at 0.2 s: at most ~1e-13 and ~5e-12, the largest
@@ -78,7 +78,7 @@ def test_a_diverging_member_stops_with_its_state_and_the_rest_go_on():
     for b in range(4):
         same(batch, b, single(ROBOT, ctrls[b], SC, bounds=bounds[b]), trace=b == 3)
     # Run 4 blows up with no bound: libm's sines go on past |x| = 2^20, lane_math's give NaN
-    # there (fosmc.sim.lane_math), so the lane engine may stop it a few steps earlier.
+    # there (fosmc._lane_math), so the lane engine may stop it a few steps earlier.
     blown = single(ROBOT, ctrls[4], SC, bounds=unbounded)
     assert blown.reason == batch.reason(4) and 0 < batch.time[4] <= blown.time
 
@@ -116,7 +116,7 @@ def test_auto_takes_the_lane_engine_where_it_applies_and_runs_otherwise(monkeypa
     runs = simulate_batch(ROBOT, CTRL, SC, drives=[noisy, Drive()], t_w=T_W, engine="runs")
     np.testing.assert_array_equal(auto.q, runs.q)  # a noisy batch: the runs engine
     calls = []
-    monkeypatch.setattr("fosmc.sim.batch._run_lanes", lambda *a: calls.append(a))
+    monkeypatch.setattr("fosmc.sim.batch.run_lanes", lambda *a: calls.append(a))
     simulate_batch(ROBOT, CTRL, SC, t_w=T_W)
     assert len(calls) == 1  # a noise-free PUMA batch: the lane engine
     with pytest.raises(ValueError, match="engine must be one of"):

@@ -33,7 +33,7 @@ from typing import NamedTuple
 import llvmlite.binding as llvm
 from numba.core.compiler_lock import global_compiler_lock
 
-from . import _batch_template, _lane_kernels, _lane_template, _template, cache
+from . import _batch_template, _lane_template, _template, cache
 from ._cache_files import guard_cache
 from ._cache_key import dependencies, key_of
 from ._cache_module import generated_module
@@ -197,9 +197,9 @@ def source(kernels: dict, layout: BatchLayout, cached: bool, twins: tuple | None
         Whether the module is written to the cache folder (the kernels are
         then imported by name).
     twins : tuple of str, optional
-        The lane twins (:mod:`fosmc.sim._lane_kernels`) of the plant, the
-        disturbance and the reference: the module is then the lane engine's
-        (``run_lanes``), not ``run_batch``.
+        The dotted paths of the lane twins (:data:`fosmc.sim._lane_kernels.LANE_TWINS`)
+        of the plant, the disturbance and the reference: the module is then
+        the lane engine's (``run_lanes``), not ``run_batch``.
 
     Returns
     -------
@@ -229,10 +229,11 @@ def source(kernels: dict, layout: BatchLayout, cached: bool, twins: tuple | None
         lines.append(f"_{role} = {_WRAP[role]}(_k_{role})")
     n_gains = 0 if layout.gains is None else len(layout.gains._fields)
     if twins is not None:
-        lines += ["from fosmc.sim._lane_template import Lanes, WS_Q, WS_QD, WS_TAU, WS_S, "
-                  "WT_COUNT, WT_FIRST, WT_PREV, LANE_FASTMATH",
-                  "from fosmc.sim._lane_kernels import " + ", ".join(
-                      f"{t} as _{r}" for t, r in zip(twins, LANE_ROLES, strict=True))]  # fmt: skip
+        lines.append("from fosmc.sim._lane_template import Lanes, WS_Q, WS_QD, WS_TAU, WS_S, "
+                     "WT_COUNT, WT_FIRST, WT_PREV, LANE_FASTMATH")  # fmt: skip
+        for path, role in zip(twins, LANE_ROLES, strict=True):
+            module, name = path.rsplit(".", 1)
+            lines.append(f"from {module} import {name} as _{role}")
         lines += ["", "", inspect.getsource(_template.control_tick),
                   "_tick = njit(inline='always')(control_tick)"]  # fmt: skip
         for f in _LANE_FUNCTIONS:
@@ -274,8 +275,8 @@ def _generated(kernels: dict, layout: BatchLayout, directory: Path, twins: tuple
     src = source(kernels, layout, cached=True, twins=twins)
     modules = {_template.__name__, _batch_template.__name__, "fosmc._inline"}
     if twins is not None:
-        modules |= {_lane_template.__name__, _lane_kernels.__name__,
-                    "fosmc.sim.lane_math"}  # fmt: skip
+        modules |= {_lane_template.__name__, "fosmc._lane_math"}
+        modules |= {path.rsplit(".", 1)[0] for path in twins}
     modules |= {k.py_func.__module__ for k in kernels.values()}
     if layout.gains is not None:
         modules.add(layout.gains.__module__)

@@ -7,7 +7,7 @@ is libm's sines and cosines, which stop LLVM from vectorising anything. Here
 the W runs of a chunk are integrated together: each plant quantity is an
 array (rows, W), the run last, and every loop over the runs calls only the
 lane kernels of :mod:`fosmc.sim._lane_kernels` (arithmetic only, sines by
-:func:`fosmc.sim.lane_math.sincos`), so that LLVM vectorises it: 8 runs an
+:func:`fosmc._lane_math.sincos`), so that LLVM vectorises it: 8 runs an
 instruction with AVX-512, 4 with AVX2. The metrics are accumulated the same
 way (:func:`accumulate_lanes`). What is not vectorised is done run by run,
 as :func:`run_one` does it, with the same code: the control tick
@@ -16,7 +16,7 @@ delay), the divergence checks of a run that failed, and the traces.
 
 The order of every operation is ``run_one``'s, so a run of the lane engine
 differs from :func:`fosmc.simulate` only by the sines and cosines (within 2
-ulp, :mod:`fosmc.sim.lane_math`) and by fast-math (the loops over the lanes
+ulp, :mod:`fosmc._lane_math`) and by fast-math (the loops over the lanes
 contract to FMAs but do not reassociate, :data:`LANE_FASTMATH`; the single
 run's plant may reassociate): to rounding, not to the bit (the measured
 agreement: :mod:`fosmc.sim.batch`). Without reassociation, a lane rounds

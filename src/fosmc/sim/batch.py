@@ -13,19 +13,36 @@ threads (it releases the GIL). Each run accumulates the metrics of
 it goes, and stops on its own when it diverges; only the runs listed in
 ``trace`` keep their full time series.
 
-Agreement with :func:`fosmc.simulate`: a run of a batch executes the same
-source (:mod:`fosmc.sim._batch_template`) with the same inlined kernels and
-fast-math flags (:data:`fosmc.fractional.compiled.FASTMATH`), in one compiled
-function as the single run's loop is, but compiled apart from it; with
-reassociation allowed, LLVM could split a vectorised sum (the SOE memories'
-Σ w_k U_k) or fuse multiply-adds otherwise, so the agreement is to rounding,
-not to the bit by construction. Measured over 2 s of Case 2
-(control_dt = 1e-3), every registered controller, fresh or loaded from the
-cache: q, q̇ and τ are bitwise those of the single run; the metrics, which the
-batch sums in time order where NumPy sums pairwise, agree to at most 5.2e-14
-relative. The tests bound both by 1e-12 (tests/sim/_batch_helpers.py).
-Results do not depend on the batch around a run, its chunk or its thread
-(each run is seeded on its own; numba's generator is per thread).
+Two engines run a batch (``engine``):
+
+- **the lane engine** (:mod:`fosmc.sim._lane_template`), for the AKB PUMA 560
+  with the paper's disturbance and reference functions and drives without
+  measurement noise: up to 64 runs integrated together with the run
+  innermost, so that LLVM vectorises the plant, the reference and the
+  metrics across them (sines by :func:`fosmc._lane_math.sincos`). It
+  equals :func:`fosmc.simulate` to rounding: over 20 s of Case 2 at the
+  paper's gains, AFoFxNTSM's metrics to 1.5e-12 relative, FoFxNTSM's to
+  2.3e-11; a law that chatters hard (ATDENTSM's paper gains, in its start-up)
+  amplifies the rounding, as it amplifies the difference between two CPU
+  targets (``docs/speed.md``). The tests bound it at 1e-9 of a trajectory's
+  scale and 1e-8 relative for the metrics (``tests/sim/test_lane_engine.py``).
+- **one run at a time** (:mod:`fosmc.sim._batch_template`), for everything
+  else: the same source as the single run's loop with the same inlined
+  kernels and fast-math flags (:data:`fosmc.fractional.compiled.FASTMATH`),
+  in one compiled function as the single run's loop is, but compiled apart
+  from it; with reassociation allowed, LLVM could split a vectorised sum
+  (the SOE memories' Σ w_k U_k) or fuse multiply-adds otherwise, so the
+  agreement is to rounding, not to the bit by construction. Measured over
+  2 s of Case 2 (control_dt = 1e-3), every registered controller, fresh or
+  loaded from the cache: q, q̇ and τ are bitwise those of the single run; the
+  metrics, which the batch sums in time order where NumPy sums pairwise,
+  agree to at most 5.2e-14 relative. The tests bound both by 1e-12
+  (tests/sim/_batch_helpers.py).
+
+With either engine, results do not depend on the batch around a run, its
+chunk or its thread (each run is seeded on its own; numba's generator is per
+thread; the lane engine's loops do not reassociate, so a run rounds alike in
+a vector body and in a scalar remainder).
 """
 
 from __future__ import annotations
@@ -42,10 +59,10 @@ from ..law import lowered
 from ..robots.base import Manipulator
 from ..scenarios import Scenario
 from . import _batch_template as btpl
-from . import _lane_kernels
 from . import _template as tpl
-from ._batch_bind import BatchLayout, batch_loop_for, compile_lanes
-from ._lane_template import WT_COUNT, WT_FIRST, WT_PREV, Lanes
+from ._batch_bind import BatchLayout, batch_loop_for
+from ._batch_pack import law_arrays, stack
+from ._lane_batch import ENGINES, lane_chunks, lane_twins, run_lanes
 from .batch_result import BatchResult, finish
 from .closed_loop import Bounds, ClosedLoop, Drive, check_periods, closed_loop
 from .engine import _check_params
@@ -80,49 +97,6 @@ def _same(name: str, values: list, what: str) -> None:
         if v is not values[0] and v != values[0]:
             raise ValueError(f"every run of a batch needs the same {what}; run {b} has "
                              f"{name} = {v!r}, run 0 {values[0]!r}")  # fmt: skip
-
-
-def _stack(name: str, arrays: list[np.ndarray]) -> np.ndarray:
-    shapes = {a.shape for a in arrays}
-    if len(shapes) > 1:
-        raise ValueError(f"{name} must have one shape in every run of a batch, got "
-                         f"{sorted(shapes)}")  # fmt: skip
-    return np.ascontiguousarray(np.stack(arrays))
-
-
-def _padded(arrays: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-    """1-D arrays of any lengths as (B, longest), zero-padded, and their lengths."""
-    lens = np.array([a.shape[0] for a in arrays], dtype=np.int64)
-    out = np.zeros((len(arrays), max(1, int(lens.max()))))
-    for b, a in enumerate(arrays):
-        out[b, : a.shape[0]] = a
-    return out, lens
-
-
-def _law_arrays(label: str, per_run: list[tuple]) -> tuple[tuple, np.ndarray, tuple]:
-    """One of ``LawOps.const``/``state`` of every run: stacked arrays, 1-D lengths, ndims."""
-    count = {len(p) for p in per_run}
-    if len(count) > 1:
-        raise ValueError(f"the controllers' {label} hold {sorted(count)} arrays: one law needs "
-                         "one layout")  # fmt: skip
-    packed, lens, ndims = [], [], []
-    for j in range(len(per_run[0])):
-        arrays = [np.ascontiguousarray(p[j], dtype=float) for p in per_run]
-        nd = {a.ndim for a in arrays}
-        if len(nd) > 1:
-            raise ValueError(f"{label}[{j}] has {sorted(nd)} dimensions across the runs")
-        if arrays[0].ndim == 1:
-            a, n = _padded(arrays)
-        else:
-            a, n = _stack(f"{label}[{j}]", arrays), np.zeros(len(arrays), dtype=np.int64)
-        packed.append(a)
-        lens.append(n)
-        ndims.append(arrays[0].ndim)
-    width = max(1, len(lens))
-    L = np.zeros((len(per_run), width), dtype=np.int64)
-    for j, n in enumerate(lens):
-        L[:, j] = n
-    return tuple(packed), L, tuple(ndims)
 
 
 def _runs(robot, controllers, scenarios, plants, nominal, drives, bounds, dt, control_dt):
@@ -189,95 +163,6 @@ def _spread(run, args: tuple, B: int, threads: int, n_steps: int) -> None:
     pool = ThreadPoolExecutor(max_workers=threads)
     try:
         for f in [pool.submit(run, *args, lo, hi) for lo, hi in chunks]:
-            f.result()
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
-
-
-ENGINES = ("auto", "lanes", "runs")
-LANE_CHUNK = 64  # at most this many runs a chunk of the lane engine (a multiple of 8)
-
-
-def _lane_twins(kernels: tuple, scenario: Scenario, n: int, noise: np.ndarray) -> tuple | str:
-    """The lane twins of the batch's plant, disturbance and reference, or why there are none."""
-    roles = (("robot model", kernels[0]), ("disturbance", scenario.external),
-             ("reference", scenario.reference))  # fmt: skip
-    twins = []
-    for what, k in roles:
-        twin = _lane_kernels.twin_of(k)
-        if twin is None:
-            name = getattr(getattr(k, "py_func", k), "__qualname__", repr(k))
-            return f"its {what} ({name}) has no lane twin in fosmc.sim._lane_kernels"
-        twins.append(twin)
-    if n != 3:
-        return f"the lane twins are for 3 joints, the robot has {n}"
-    if np.any(noise != 0):
-        return "a drive has measurement noise (the lane engine has no per-run generator)"
-    return tuple(twins)
-
-
-def _lane_chunks(B: int, threads: int) -> list[tuple[int, int]]:
-    """Chunks of at most :data:`LANE_CHUNK` runs, a multiple of 8 but the last, one a thread."""
-    size = -(-B // threads)
-    size = min(LANE_CHUNK, max(8, -(-size // 8) * 8))
-    return [(lo, min(B, lo + size)) for lo in range(0, B, size)]
-
-
-def _lanes_of(bm: tuple, bd: tuple, slots: np.ndarray, lo: int, hi: int) -> Lanes:
-    """The chunk [lo, hi) of the batch's run-first arrays as :class:`Lanes` (run last)."""
-    W, n = hi - lo, bm[4].shape[1]
-
-    def rows(a: np.ndarray) -> np.ndarray:
-        return np.ascontiguousarray(a[lo:hi].T, dtype=float)
-
-    def z(*shape: int) -> np.ndarray:
-        return np.zeros((*shape, W))
-
-    wt = np.zeros((3, 3))
-    wt[:, WT_PREV] = -1.0
-    return Lanes(rows(bm[0]), rows(bm[3]), rows(bm[2]), rows(bm[4]), rows(bm[5]), z(n),
-                 z(n), z(n), z(n), z(n), z(n), z(4, n), z(4, n), rows(bd[0]),
-                 np.ascontiguousarray(bd[2][lo:hi], dtype=float),
-                 np.ascontiguousarray(bd[3][lo:hi], dtype=float),
-                 np.ones(W, dtype=np.int64), np.zeros(W, dtype=np.int64),
-                 np.ascontiguousarray(slots[lo:hi]), z(3, n), z(3, n), z(3, n), z(3),
-                 np.full((n, W), -1, dtype=np.int64), z(n + 1), z(n + 1), z(), z(),
-                 wt)  # fmt: skip
-
-
-def _lanes_back(L: Lanes, acc: tuple, lo: int, hi: int) -> None:
-    """Store a chunk's accumulators in the batch's run-first ``acc`` (``Accumulators``)."""
-    sse, count, peak, tv, tfirst, effort, last_above, saturated, prev, tprev = acc
-    sse[lo:hi] = L.sse.transpose(2, 0, 1)
-    peak[lo:hi] = L.peak.transpose(2, 0, 1)
-    tv[lo:hi] = L.tv.transpose(2, 0, 1)
-    effort[lo:hi] = L.effort.T
-    last_above[lo:hi] = L.last_above.T
-    saturated[lo:hi] = L.saturated.T
-    prev[lo:hi] = L.prev.T
-    count[lo:hi] = L.wt[:, WT_COUNT]
-    tfirst[lo:hi] = L.wt[:, WT_FIRST]
-    tprev[lo:hi] = L.wt[:, WT_PREV]
-
-
-def _run_lanes(run, args: tuple, acc: tuple, slots: np.ndarray, chunks: list, threads: int):
-    """Run the lane engine's chunks on ``threads`` threads (compiled once, first)."""
-    bm, bd = args[0], args[3]
-
-    def one(lo: int, hi: int) -> None:
-        L = _lanes_of(bm, bd, slots, lo, hi)
-        run(*args, tuple(L), lo)
-        _lanes_back(L, acc, lo, hi)
-
-    lo, hi = chunks[0]
-    compile_lanes(run, (*args, tuple(_lanes_of(bm, bd, slots, lo, hi)), lo))
-    if threads == 1 or len(chunks) == 1:
-        for lo, hi in chunks:
-            one(lo, hi)
-        return
-    pool = ThreadPoolExecutor(max_workers=threads)
-    try:
-        for f in [pool.submit(one, lo, hi) for lo, hi in chunks]:
             f.result()
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
@@ -434,16 +319,16 @@ def simulate_batch(
     _same("law", [ck.law for ck in cks], "compiled law")
     _same("gains type", [type(ck.gains) for ck in cks], "gains type")
     named = isinstance(cks[0].gains, tuple)
-    G = _stack("gains", [np.asarray(ck.gains, dtype=float) for ck in cks])
-    C, LC, cnd = _law_arrays("ops.const", [ck.ops.const for ck in cks])
-    S, LS, snd = _law_arrays("ops.state", [tuple(a.copy() for a in ck.ops.state) for ck in cks])
-    AD = _stack("adapt", [ck.adapt.copy() for ck in cks])
+    G = stack("gains", [np.asarray(ck.gains, dtype=float) for ck in cks])
+    C, LC, cnd = law_arrays("ops.const", [ck.ops.const for ck in cks])
+    S, LS, snd = law_arrays("ops.state", [tuple(a.copy() for a in ck.ops.state) for ck in cks])
+    AD = stack("adapt", [ck.adapt.copy() for ck in cks])
     layout = BatchLayout(type(cks[0].gains) if named else None, cnd, snd)
     sc = [lp.scenario for lp in loops]
-    bm = (_stack("plant parameters", plant_p), _stack("nominal parameters", nom_p),
-          _stack("reference_params", [s.reference_params for s in sc]),
-          _stack("external_params", [s.external_params for s in sc]),
-          _stack("q0", [s.q0 for s in sc]), _stack("qd0", [s.qd0 for s in sc]))  # fmt: skip
+    bm = (stack("plant parameters", plant_p), stack("nominal parameters", nom_p),
+          stack("reference_params", [s.reference_params for s in sc]),
+          stack("external_params", [s.external_params for s in sc]),
+          stack("q0", [s.q0 for s in sc]), stack("qd0", [s.qd0 for s in sc]))  # fmt: skip
     ctl = first.control_dt
     sensors = [lp.drive.measured for lp in loops]
     bd = (np.stack([lp.tau_max for lp in loops]),
@@ -466,7 +351,7 @@ def simulate_batch(
     pk = loops[0].plant.kernel()
     twins = None
     if engine != "runs":
-        twins = _lane_twins(kernels[0], first.scenario, n, bd[4])
+        twins = lane_twins(kernels[0], first.scenario, n, bd[4])
         if isinstance(twins, str):
             if engine == "lanes":
                 raise ValueError(f"this batch cannot run on the lane engine: {twins}")
@@ -480,7 +365,7 @@ def simulate_batch(
         _spread(run, args, B, threads, n_steps)
     else:
         args = (bm, timing, win, bd, G, C, LC, S, LS, AD, tr, ws, status, kdiv)
-        _run_lanes(run, args, acc, slots, _lane_chunks(B, threads), threads)
+        run_lanes(run, args, acc, slots, lane_chunks(B, threads), threads)
     traces = {}
     for j, b in enumerate(trace):
         if status[b] == tpl.OK:

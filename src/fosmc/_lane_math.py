@@ -19,7 +19,12 @@ exact, and an angle that large in the simulator (a joint angle, or a
 velocity under ``sin`` in a disturbance) belongs to a run that has diverged,
 which its loop then reports as non-finite. It is compiled without fast-math
 flags, so that LLVM cannot reassociate the three-part reduction; LLVM's
-inliner keeps those flags when it inlines it into a fast-math caller.
+inliner keeps those flags when it inlines it into a fast-math caller. The
+flags are set explicitly (``fastmath=False``): numba lets a callee that sets
+none inherit its first caller's, and its disk cache does not tell them apart
+(numba#7168), so a reduction once compiled under a caller's reassociation
+(measured: 3.9e-12 absolute at |x| <= 10⁵, 7e4 ulp at |x| <= 10) would be
+served to every later caller.
 """
 
 from __future__ import annotations
@@ -47,7 +52,7 @@ S1, S2, S3, S4, S5, S6, S7, S8 = _S
 C2, C3, C4, C5, C6, C7, C8 = _C
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, fastmath=False, error_model="numpy")  # both explicit: see above
 def sincos(x: float) -> tuple[float, float]:
     """sin(x) and cos(x), in arithmetic only, so that a loop around it vectorises.
 
