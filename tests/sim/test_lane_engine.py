@@ -34,7 +34,9 @@ DRIVES = {
     "difference": Drive(sensor=Sensor(resolution=1e-5, velocity="difference", cutoff=200.0)),
     "delay": Drive(delay=1),
     "tau_max": Drive(tau_max=(40.0, 60.0, 30.0)),
-    "all but noise": Drive(50.0, Sensor(1e-5, "difference", 300.0), delay=1),
+    "noise seed 1": Drive(noise=(1e-4, 1e-3), seed=1),
+    "noise seed 2": Drive(noise=(1e-4, 1e-3), seed=2),
+    "all": Drive(50.0, Sensor(1e-5, "difference", 300.0), (1e-5, 0), seed=9, delay=1),
 }
 
 
@@ -43,12 +45,15 @@ def same(batch, b, res, trace=False):
                     metric_rtol=LANE_METRIC_RTOL)  # fmt: skip
 
 
-def test_every_noise_free_drive_option_equals_simulate():
+def test_every_drive_option_equals_simulate():
     drives = list(DRIVES.values())
-    batch = simulate_batch(ROBOT, CTRL, SC, drives=drives, trace=[1, 4], t_w=T_W, engine="lanes")
+    batch = simulate_batch(ROBOT, CTRL, SC, drives=drives, trace=[1, 4, 5], t_w=T_W,
+                           engine="lanes")  # fmt: skip
     for b, d in enumerate(drives):
-        same(batch, b, single(ROBOT, CTRL, SC, drive=d), trace=b in (1, 4))
+        same(batch, b, single(ROBOT, CTRL, SC, drive=d), trace=b in (1, 4, 5))
     assert batch.saturated[4, -1] > 0  # the saturated drive does saturate
+    # the two seeds draw different noise, so the runs differ
+    assert batch.summary(5)["rms_whole"] != batch.summary(6)["rms_whole"]
 
 
 def test_gains_plants_scenarios_and_nominal_models_vary_per_run():
@@ -93,31 +98,32 @@ def test_batch_sizes_one_a_non_multiple_of_the_vector_width_and_two_chunks(B):
                         traj_rtol=LANE_TRAJ_RTOL, metric_rtol=LANE_METRIC_RTOL)  # fmt: skip
 
 
-def test_a_run_is_the_same_whatever_the_batch_around_it(monkeypatch):
+def test_a_run_is_the_same_whatever_the_batch_around_it():
     ctrls = [CTRL.replace(alpha=0.6 + 0.03 * b) for b in range(11)]
-    whole = simulate_batch(ROBOT, ctrls, SC, t_w=T_W, threads=1, engine="lanes")
+    drives = [Drive(noise=(1e-4, 1e-3), seed=b) if b % 2 else Drive() for b in range(11)]
+    whole = simulate_batch(ROBOT, ctrls, SC, drives=drives, t_w=T_W, threads=1, engine="lanes")
     for threads in (2, 3):  # other chunks, other threads: the same numbers, to the bit
-        again = simulate_batch(ROBOT, ctrls, SC, t_w=T_W, threads=threads, engine="lanes")
+        again = simulate_batch(ROBOT, ctrls, SC, drives=drives, t_w=T_W, threads=threads,
+                               engine="lanes")  # fmt: skip
         for name in ("rms", "peak_tau", "chattering", "effort", "q", "qd", "tau"):
             np.testing.assert_array_equal(getattr(again, name), getattr(whole, name), name)
     for b in (0, 5, 10):  # alone, in the vector loop's remainder
-        alone = simulate_batch(ROBOT, ctrls[b], SC, t_w=T_W, engine="lanes")
+        alone = simulate_batch(ROBOT, ctrls[b], SC, drives=drives[b], t_w=T_W, engine="lanes")
         assert alone.summary(0) == whole.summary(b)
         np.testing.assert_array_equal(alone.q[0], whole.q[b])
 
 
 def test_auto_takes_the_lane_engine_where_it_applies_and_runs_otherwise(monkeypatch):
-    noisy = Drive(noise=(1e-4, 1e-3), seed=1)
-    with pytest.raises(ValueError, match="measurement noise"):
-        simulate_batch(ROBOT, CTRL, SC, drives=noisy, t_w=T_W, engine="lanes")
+    corke = robots.puma560_corke(3)
     with pytest.raises(ValueError, match=r"robot model .* has no lane twin"):
-        simulate_batch(robots.puma560_corke(3), CTRL, SC, t_w=T_W, engine="lanes")
-    auto = simulate_batch(ROBOT, CTRL, SC, drives=[noisy, Drive()], t_w=T_W)
-    runs = simulate_batch(ROBOT, CTRL, SC, drives=[noisy, Drive()], t_w=T_W, engine="runs")
-    np.testing.assert_array_equal(auto.q, runs.q)  # a noisy batch: the runs engine
+        simulate_batch(corke, CTRL, SC, t_w=T_W, engine="lanes")
+    spread = []
+    monkeypatch.setattr("fosmc.sim.batch._spread", lambda *a: spread.append(a))
+    simulate_batch(corke, CTRL, SC, t_w=T_W)
+    assert len(spread) == 1  # another robot model: one run at a time
     calls = []
     monkeypatch.setattr("fosmc.sim.batch.run_lanes", lambda *a: calls.append(a))
-    simulate_batch(ROBOT, CTRL, SC, t_w=T_W)
-    assert len(calls) == 1  # a noise-free PUMA batch: the lane engine
+    simulate_batch(ROBOT, CTRL, SC, drives=Drive(noise=(1e-4, 1e-3), seed=1), t_w=T_W)
+    assert len(calls) == 1 and len(spread) == 1  # the PUMA, any drive: the lane engine
     with pytest.raises(ValueError, match="engine must be one of"):
         simulate_batch(ROBOT, CTRL, SC, engine="simd")

@@ -231,6 +231,7 @@ def source(kernels: dict, layout: BatchLayout, cached: bool, twins: tuple | None
     if twins is not None:
         lines.append("from fosmc.sim._lane_template import Lanes, WS_Q, WS_QD, WS_TAU, WS_S, "
                      "WT_COUNT, WT_FIRST, WT_PREV, LANE_FASTMATH")  # fmt: skip
+        lines.append("from fosmc.sim._lane_rng import lane_measurement_noise")
         for path, role in zip(twins, LANE_ROLES, strict=True):
             module, name = path.rsplit(".", 1)
             lines.append(f"from {module} import {name} as _{role}")
@@ -275,7 +276,7 @@ def _generated(kernels: dict, layout: BatchLayout, directory: Path, twins: tuple
     src = source(kernels, layout, cached=True, twins=twins)
     modules = {_template.__name__, _batch_template.__name__, "fosmc._inline"}
     if twins is not None:
-        modules |= {_lane_template.__name__, "fosmc._lane_math"}
+        modules |= {_lane_template.__name__, "fosmc._lane_math", "fosmc.sim._lane_rng"}
         modules |= {path.rsplit(".", 1)[0] for path in twins}
     modules |= {k.py_func.__module__ for k in kernels.values()}
     if layout.gains is not None:

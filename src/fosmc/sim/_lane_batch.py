@@ -19,6 +19,7 @@ import numpy as np
 from ..scenarios import Scenario
 from . import _lane_kernels
 from ._batch_bind import compile_lanes
+from ._lane_rng import MT_N, mt_seed
 from ._lane_template import WT_COUNT, WT_FIRST, WT_PREV, Lanes
 
 __all__ = ["ENGINES", "LANE_CHUNK", "lane_chunks", "lane_twins", "lanes_back", "lanes_of",
@@ -28,7 +29,7 @@ ENGINES = ("auto", "lanes", "runs")
 LANE_CHUNK = 64  # at most this many runs a chunk of the lane engine (a multiple of 8)
 
 
-def lane_twins(kernels: tuple, scenario: Scenario, n: int, noise: np.ndarray) -> tuple | str:
+def lane_twins(kernels: tuple, scenario: Scenario, n: int) -> tuple | str:
     """The lane twins of the batch's plant, disturbance and reference, or why there are none."""
     roles = (("robot model", kernels[0]), ("disturbance", scenario.external),
              ("reference", scenario.reference))  # fmt: skip
@@ -41,8 +42,6 @@ def lane_twins(kernels: tuple, scenario: Scenario, n: int, noise: np.ndarray) ->
         twins.append(twin)
     if n != 3:
         return f"the lane twins are for 3 joints, the robot has {n}"
-    if np.any(noise != 0):
-        return "a drive has measurement noise (the lane engine has no per-run generator)"
     return tuple(twins)
 
 
@@ -65,6 +64,9 @@ def lanes_of(bm: tuple, bd: tuple, slots: np.ndarray, lo: int, hi: int) -> Lanes
 
     wt = np.zeros((3, 3))
     wt[:, WT_PREV] = -1.0
+    MT, IDX = np.zeros((W, MT_N), dtype=np.uint64), np.zeros(W, dtype=np.int64)
+    for ln in range(W):  # as run_one's np.random.seed(sensing.seed)
+        mt_seed(MT, IDX, ln, int(bd[5][lo + ln]))
     return Lanes(rows(bm[0]), rows(bm[3]), rows(bm[2]), rows(bm[4]), rows(bm[5]), z(n),
                  z(n), z(n), z(n), z(n), z(n), z(4, n), z(4, n), rows(bd[0]),
                  np.ascontiguousarray(bd[2][lo:hi], dtype=float),
@@ -72,7 +74,7 @@ def lanes_of(bm: tuple, bd: tuple, slots: np.ndarray, lo: int, hi: int) -> Lanes
                  np.ones(W, dtype=np.int64), np.zeros(W, dtype=np.int64),
                  np.ascontiguousarray(slots[lo:hi]), z(3, n), z(3, n), z(3, n), z(3),
                  np.full((n, W), -1, dtype=np.int64), z(n + 1), z(n + 1), z(), z(),
-                 wt)  # fmt: skip
+                 wt, MT, IDX, z(2))  # fmt: skip
 
 
 def lanes_back(L: Lanes, acc: tuple, lo: int, hi: int) -> None:

@@ -26,9 +26,9 @@ run that diverges stops at once, as in
 ``run_one``: its status, step and state are stored, and its lane is set to
 rest (zeros), so the lane loops go on over finite numbers.
 
-The lane engine runs only drives without measurement noise (every run of a
-chunk would need a generator of its own); :mod:`fosmc.sim.batch` sends noisy
-batches to ``run_one``.
+Each run draws its measurement noise from a generator of its own
+(:mod:`fosmc.sim._lane_rng`), the stream numba's generator gives ``run_one``
+for the same seed, to the bit.
 
 Names bound by :mod:`fosmc.sim._batch_bind`: ``_fwd_lane``, ``_ext_lane``,
 ``_ref_lanes`` (the twins), ``_tick`` (the single run's tick) and
@@ -44,7 +44,7 @@ import numpy as np
 from ._batch_template import SAT_TOL, STARTUP, STEADY
 from ._template import NONFINITE, OK, Q_BOUND, TAU_BOUND
 
-_fwd_lane = _ext_lane = _ref_lanes = _tick = _lane_tick = None
+_fwd_lane = _ext_lane = _ref_lanes = _tick = _lane_tick = lane_measurement_noise = None
 # The flags of the loops over the lanes: contraction (FMA) but no reassociation, so that LLVM
 # rounds a lane alike in a loop's vector body and in its scalar remainder.
 LANE_FASTMATH = {"contract"}
@@ -87,6 +87,9 @@ class Lanes(NamedTuple):
     ysum: np.ndarray  # (W,): scratch, this sample's Σ τ²
     anysat: np.ndarray  # (W,): scratch, 1 if a joint of this sample is saturated
     wt: np.ndarray  # (3, 3): per window, samples, first and last sample time (-1: none yet)
+    MT: np.ndarray  # (W, 624) uint64: each lane's Mersenne Twister (fosmc.sim._lane_rng)
+    IDX: np.ndarray  # (W,) int64: its position
+    SPARE: np.ndarray  # (2, W): its normal draws' spare, a flag and the value
 
 
 def accel_lanes(t, L, QT, QDT, OUT):
@@ -185,8 +188,8 @@ def lane_tick(tick, sensing, act, L, ln, first, period, ws):
 
     ``tick`` and ``ws`` are the run's :class:`~fosmc.sim.tick.TickState` and
     :class:`~fosmc.sim._template.Workspace`; the applied torque goes to
-    ``ws.tau`` and to ``L.TAU``. The lane engine's drives have no noise, so
-    the noise terms of ``run_one`` are the zeros its draws give then.
+    ``ws.tau`` and to ``L.TAU``. The noise is drawn from the lane's own
+    generator, which draws what numba's draws for ``run_one`` (:mod:`fosmc.sim._lane_rng`).
     """
     n = ws.q.shape[0]
     q, qd, tau, qm, qdm = ws.q, ws.qd, ws.tau, ws.qm, ws.qdm
@@ -197,8 +200,8 @@ def lane_tick(tick, sensing, act, L, ln, first, period, ws):
     for i in range(n):
         q[i], qd[i] = L.Q[i, ln], L.QD[i, ln]
         qr[i], qdr[i], qddr[i] = L.QR[i, ln], L.QDR[i, ln], L.QDDR[i, ln]
-    for i in range(n):  # measurement: encoder, velocity (no noise: nq = nv = 0)
-        nq, nv = 0.0, 0.0
+    for i in range(n):  # measurement: encoder, seeded noise, velocity
+        nq, nv = lane_measurement_noise(sensing.noise, L.MT, L.IDX, L.SPARE, ln)
         qi = q[i]
         if res[i] > 0.0:
             qi = res[i] * np.floor(qi / res[i] + 0.5)

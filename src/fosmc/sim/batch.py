@@ -16,10 +16,11 @@ it goes, and stops on its own when it diverges; only the runs listed in
 Two engines run a batch (``engine``):
 
 - **the lane engine** (:mod:`fosmc.sim._lane_template`), for the AKB PUMA 560
-  with the paper's disturbance and reference functions and drives without
-  measurement noise: up to 64 runs integrated together with the run
-  innermost, so that LLVM vectorises the plant, the reference and the
-  metrics across them (sines by :func:`fosmc._lane_math.sincos`). It
+  with the paper's disturbance and reference functions, any drive: up to 64
+  runs integrated together with the run innermost, so that LLVM vectorises
+  the plant, the reference and the metrics across them (sines by
+  :func:`fosmc._lane_math.sincos`; each run's noise from a generator of its
+  own that draws numba's stream for its seed, :mod:`fosmc.sim._lane_rng`). It
   equals :func:`fosmc.simulate` to rounding: over 20 s of Case 2 at the
   paper's gains, AFoFxNTSM's metrics to 1.5e-12 relative, FoFxNTSM's to
   2.3e-11; a law that chatters hard (ATDENTSM's paper gains, in its start-up)
@@ -254,8 +255,8 @@ def simulate_batch(
         ``"lanes"``: the lane engine, which integrates up to 64 runs together
         with the runs innermost, vectorised (:mod:`fosmc.sim._lane_template`);
         it needs lane twins of the plant, disturbance and reference (the AKB
-        PUMA 560 and the paper's scenario functions) and drives without
-        measurement noise, and equals :func:`fosmc.simulate` to rounding.
+        PUMA 560 and the paper's scenario functions), takes any drive, and
+        equals :func:`fosmc.simulate` to rounding.
         ``"runs"``: one run at a time, equal to :func:`fosmc.simulate` to the
         bit in practice. ``"auto"``: the lane engine where it applies.
 
@@ -351,7 +352,7 @@ def simulate_batch(
     pk = loops[0].plant.kernel()
     twins = None
     if engine != "runs":
-        twins = lane_twins(kernels[0], first.scenario, n, bd[4])
+        twins = lane_twins(kernels[0], first.scenario, n)
         if isinstance(twins, str):
             if engine == "lanes":
                 raise ValueError(f"this batch cannot run on the lane engine: {twins}")
