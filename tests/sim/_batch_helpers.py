@@ -64,3 +64,12 @@ def assert_same_run(batch, b, res, t_w, *, trace=False, traj_rtol=TRAJ_RTOL,
         for name in ("q", "qd", "q_ref", "tau", "s", "adaptive"):
             assert close(getattr(res, name), getattr(tr, name), traj_rtol), name
         assert tr.settings == res.settings
+
+
+def varied_runs(ctrl, sc, robot, perturbed):
+    """Four runs that differ in gains, scenario, plant and nominal model: four lists."""
+    ctrls = [ctrl, ctrl.replace(alpha=0.7, delta4=80.0), ctrl.replace(l_hat0=(0.1, 0.0, 0.2)),
+             ctrl.replace(tol=1e-6)]  # fmt: skip
+    scs = [sc, sc.replace(q0=np.array([0.1, -0.3, 0.0])),
+           sc.replace(external_params=np.array([0.5, 2.0])), sc]  # fmt: skip
+    return ctrls, scs, [robot, perturbed, robot, perturbed], [robot, robot, perturbed, perturbed]

@@ -13,7 +13,7 @@ from fosmc.experiments.realism.runner import saturation
 from fosmc.sim import Sensor
 from fosmc.sim.batch import simulate_batch
 
-from ._batch_helpers import assert_same_run, single
+from ._batch_helpers import assert_same_run, single, varied_runs
 
 ROBOT = robots.Puma560()
 CTRL = control.AFoFxNTSM.paper()
@@ -60,12 +60,7 @@ def test_time_in_saturation_equals_the_realism_rule():
 
 
 def test_gains_plants_scenarios_and_nominal_models_vary_per_run():
-    ctrls = [CTRL, CTRL.replace(alpha=0.7, delta4=80.0), CTRL.replace(l_hat0=(0.1, 0.0, 0.2)),
-             CTRL.replace(tol=1e-6)]  # fmt: skip
-    scs = [SC, SC.replace(q0=np.array([0.1, -0.3, 0.0])),
-           SC.replace(external_params=np.array([0.5, 2.0])), SC]  # fmt: skip
-    plants = [ROBOT, PERTURBED, ROBOT, PERTURBED]
-    noms = [ROBOT, ROBOT, PERTURBED, PERTURBED]
+    ctrls, scs, plants, noms = varied_runs(CTRL, SC, ROBOT, PERTURBED)
     batch = simulate_batch(ROBOT, ctrls, scs, plants=plants, nominal=noms, trace=[1, 3],
                            t_w=T_W, engine="runs")  # fmt: skip
     for b in range(4):

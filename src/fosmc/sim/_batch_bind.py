@@ -70,6 +70,18 @@ def _arrays(name: str, lens: str, ndims: tuple) -> str:
     return "(" + "".join(p + ", " for p in parts).rstrip() + ")"
 
 
+def _gains_source(layout: BatchLayout, n_gains: int) -> str:
+    """Run b's gains in the generated driver: a row of G, or its NamedTuple."""
+    if layout.gains is None:
+        return "G[b]"
+    return "_Gains(" + ", ".join(f"G[b, {i}]" for i in range(n_gains)) + ")"
+
+
+def _items(name: str, count: int, index: str) -> str:
+    """``name[0][index], ..., name[count - 1][index]``: one run's arrays of a tuple of arrays."""
+    return ", ".join(f"{name}[{i}][{index}]" for i in range(count))
+
+
 def driver_source(layout: BatchLayout, n_gains: int) -> list[str]:
     """The lines of ``run_batch``, the driver over the runs ``lo`` to ``hi`` of a batch.
 
@@ -84,13 +96,8 @@ def driver_source(layout: BatchLayout, n_gains: int) -> list[str]:
     -------
     list of str
     """
-    if layout.gains is None:
-        g = "G[b]"
-    else:
-        g = "_Gains(" + ", ".join(f"G[b, {i}]" for i in range(n_gains)) + ")"
-    acc = ", ".join(f"ACC[{i}][b]" for i in range(N_ACC))
-    ws = ", ".join(f"W[{i}][b]" for i in range(N_WS))
-    tr = ", ".join(f"TR[{i}][jj]" for i in range(N_TRACE))
+    g = _gains_source(layout, n_gains)
+    acc, ws, tr = _items("ACC", N_ACC, "b"), _items("W", N_WS, "b"), _items("TR", N_TRACE, "jj")
     return [
         "", "",
         "def run_batch(bm, timing, win, bd, G, C, LC, S, LS, AD, ACC, TR, SLOT, W, STATUS, KDIV,",
@@ -142,11 +149,7 @@ def lane_driver_source(layout: BatchLayout, n_gains: int) -> list[str]:
     -------
     list of str
     """
-    if layout.gains is None:
-        g = "G[b]"
-    else:
-        g = "_Gains(" + ", ".join(f"G[b, {i}]" for i in range(n_gains)) + ")"
-    ws = ", ".join(f"W[{i}][b]" for i in range(N_WS))
+    g, ws = _gains_source(layout, n_gains), _items("W", N_WS, "b")
     lanes = ", ".join(f"LN[{i}]" for i in range(len(_lane_template.Lanes._fields)))
     return [
         "", "",

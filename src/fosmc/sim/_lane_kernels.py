@@ -66,7 +66,7 @@ def no_external_lane(t, E, ln, q0, q1, q2, v0, v1, v2):
     return 0.0, 0.0, 0.0
 
 
-@njit(cache=True, fastmath={"contract"}, error_model="numpy", nogil=True)
+@njit(cache=True, fastmath=False, error_model="numpy", nogil=True)
 def sinusoid_reference_lanes(t, R, QR, QDR, QDDR):
     """q_d, q̇_d, q̈_d of :func:`fosmc.scenarios.sinusoid_reference` for every lane at t.
 

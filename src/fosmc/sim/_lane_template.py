@@ -17,11 +17,12 @@ delay), the divergence checks of a run that failed, and the traces.
 The order of every operation is ``run_one``'s, so a run of the lane engine
 differs from :func:`fosmc.simulate` only by the sines and cosines (within 2
 ulp, :mod:`fosmc._lane_math`) and by fast-math (the loops over the lanes
-contract to FMAs but do not reassociate, :data:`LANE_FASTMATH`; the single
-run's plant may reassociate): to rounding, not to the bit (the measured
-agreement: :mod:`fosmc.sim.batch`). Without reassociation, a lane rounds
-alike in a loop's vector body and in its scalar remainder, so a run's
-numbers do not depend on the runs around it, the chunks or the threads. A
+neither reassociate nor contract to FMAs, :data:`LANE_FASTMATH`; the single
+run's plant does both): to rounding, not to the bit (the measured
+agreement: :mod:`fosmc.sim.batch`). Without fast-math, every operation of a
+lane rounds as IEEE 754 says, alike in a loop's vector body and in its
+scalar remainder, so a run's numbers do not depend on the runs around it,
+the chunks or the threads. A
 run that diverges stops at once, as in
 ``run_one``: its status, step and state are stored, and its lane is set to
 rest (zeros), so the lane loops go on over finite numbers.
@@ -45,9 +46,11 @@ from ._batch_template import SAT_TOL, STARTUP, STEADY
 from ._template import NONFINITE, OK, Q_BOUND, TAU_BOUND
 
 _fwd_lane = _ext_lane = _ref_lanes = _tick = _lane_tick = lane_measurement_noise = None
-# The flags of the loops over the lanes: contraction (FMA) but no reassociation, so that LLVM
-# rounds a lane alike in a loop's vector body and in its scalar remainder.
-LANE_FASTMATH = {"contract"}
+# The flags of the loops over the lanes: none, so that LLVM rounds a lane alike in a loop's
+# vector body and in its scalar remainder. Reassociation reorders the two differently, and so
+# does contraction: with FMA allowed, a run alone and the same run in a batch of 11 differed
+# in the 15th digit of their chattering, in one compile and not in another.
+LANE_FASTMATH = False
 
 # The fields of fosmc.sim._template.Workspace that the lane loop reads by index (W[...][b]).
 WS_Q, WS_QD, WS_TAU, WS_S = 0, 1, 2, 3

@@ -42,8 +42,8 @@ Two engines run a batch (``engine``):
 
 With either engine, results do not depend on the batch around a run, its
 chunk or its thread (each run is seeded on its own; numba's generator is per
-thread; the lane engine's loops do not reassociate, so a run rounds alike in
-a vector body and in a scalar remainder).
+thread; the lane engine's loops use no fast-math, so a run rounds alike in a
+vector body and in a scalar remainder).
 """
 
 from __future__ import annotations
