@@ -146,7 +146,7 @@ def vectorised() -> None:
     kernels = (pk.forward_dynamics(), ck.law, pk.mass_bias, pk.mass_bias, sc.reference,
                sc.external)  # fmt: skip
     layout = BatchLayout(type(ck.gains), (1, 1, 1), (1, 1, 1))
-    twins = lane_twins(kernels[0], sc, 3)
+    twins = lane_twins(kernels, sc, 3)
     lanes = batch_loop_for(*kernels, layout, twins)
     g = lanes.py_func.__globals__
     for name in ("accel_lanes", "rk4_lanes", "accumulate_lanes"):
