@@ -122,3 +122,14 @@ def test_auto_takes_the_lane_engine_where_it_applies_and_runs_otherwise(monkeypa
     assert len(calls) == 1 and len(spread) == 1  # the PUMA, any drive: the lane engine
     with pytest.raises(ValueError, match="engine must be one of"):
         simulate_batch(ROBOT, CTRL, SC, engine="simd")
+
+
+def test_chunks_hold_at_most_64_runs_and_a_bounded_number_of_steps():
+    from fosmc.sim._lane_batch import LANE_STEPS_PER_CALL, lane_chunks
+
+    assert lane_chunks(1, 2) == [(0, 1)]
+    assert lane_chunks(40, 2) == [(0, 24), (24, 40)]
+    assert lane_chunks(200, 1, 2) == [(0, 64), (64, 128), (128, 192), (192, 200)]
+    long = lane_chunks(64, 1, LANE_STEPS_PER_CALL // 16)  # 16 runs a chunk at most
+    assert long == [(0, 16), (16, 32), (32, 48), (48, 64)]
+    assert lane_chunks(64, 1, 10**9) == [(i, i + 8) for i in range(0, 64, 8)]  # never below 8

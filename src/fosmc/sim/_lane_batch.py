@@ -22,8 +22,8 @@ from ._batch_bind import compile_lanes
 from ._lane_rng import MT_N, mt_seed
 from ._lane_template import WT_COUNT, WT_FIRST, WT_PREV, Lanes
 
-__all__ = ["ENGINES", "LANE_CHUNK", "lane_chunks", "lane_twins", "lanes_back", "lanes_of",
-           "run_lanes"]  # fmt: skip
+__all__ = ["ENGINES", "LANE_CHUNK", "LANE_STEPS_PER_CALL", "lane_chunks", "lane_twins",
+           "lanes_back", "lanes_of", "run_lanes"]  # fmt: skip
 
 ENGINES = ("auto", "lanes", "runs")
 LANE_CHUNK = 64  # at most this many runs a chunk of the lane engine (a multiple of 8)
@@ -45,10 +45,18 @@ def lane_twins(kernels: tuple, scenario: Scenario, n: int) -> tuple | str:
     return tuple(twins)
 
 
-def lane_chunks(B: int, threads: int) -> list[tuple[int, int]]:
-    """Chunks of at most :data:`LANE_CHUNK` runs, a multiple of 8 but the last, one a thread."""
+LANE_STEPS_PER_CALL = 16_000_000  # run-steps of one chunk: ~2 s, then Ctrl-C is seen
+
+
+def lane_chunks(B: int, threads: int, n_steps: int = 1) -> list[tuple[int, int]]:
+    """The batch's chunks: one a thread, of at most :data:`LANE_CHUNK` runs and
+    :data:`LANE_STEPS_PER_CALL` run-steps (but 8 runs), a multiple of 8 runs but the last.
+
+    A run's numbers do not depend on its chunk (:mod:`fosmc.sim._lane_template`).
+    """
     size = -(-B // threads)
-    size = min(LANE_CHUNK, max(8, -(-size // 8) * 8))
+    cap = max(8, LANE_STEPS_PER_CALL // max(1, n_steps) // 8 * 8)
+    size = min(LANE_CHUNK, cap, max(8, -(-size // 8) * 8))
     return [(lo, min(B, lo + size)) for lo in range(0, B, size)]
 
 

@@ -366,7 +366,7 @@ def simulate_batch(
         _spread(run, args, B, threads, n_steps)
     else:
         args = (bm, timing, win, bd, G, C, LC, S, LS, AD, tr, ws, status, kdiv)
-        run_lanes(run, args, acc, slots, lane_chunks(B, threads), threads)
+        run_lanes(run, args, acc, slots, lane_chunks(B, threads, n_steps), threads)
     traces = {}
     for j, b in enumerate(trace):
         if status[b] == tpl.OK:
