@@ -22,8 +22,8 @@ Two engines run a batch (``engine``):
   :func:`fosmc._lane_math.sincos`; each run's noise from a generator of its
   own that draws numba's stream for its seed, :mod:`fosmc.sim._lane_rng`). It
   equals :func:`fosmc.simulate` to rounding: over 20 s of Case 2 at the
-  paper's gains, AFoFxNTSM's metrics to 1.5e-12 relative, FoFxNTSM's to
-  2.3e-11; a law that chatters hard (ATDENTSM's paper gains, in its start-up)
+  paper's gains, AFoFxNTSM's metrics to 1.0e-11 relative, FoFxNTSM's to
+  1.1e-11; a law that chatters hard (ATDENTSM's paper gains, in its start-up)
   amplifies the rounding, as it amplifies the difference between two CPU
   targets (``docs/speed.md``). The tests bound it at 1e-9 of a trajectory's
   scale and 1e-8 relative for the metrics (``tests/sim/test_lane_engine.py``).
