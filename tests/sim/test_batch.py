@@ -3,17 +3,22 @@
 One controller class (AFoFxNTSM, the paper's) and one scenario function, so that
 the whole module compiles one batch loop; every controller is in
 test_batch_controllers.py (slow), the refused inputs in test_batch_inputs.py.
+fosmc.sim.many.simulate_many on that loop is here too: each run as fosmc.simulate
+gives it, whatever the runs around it (the trajectories to TRAJ_RTOL = 1e-12 of
+each signal's scale, measured bitwise; the same runs in batches of other sizes
+come from the same compiled loop, and must be equal to the bit).
 """
 
 import numpy as np
 import pytest
 
-from fosmc import Bounds, Drive, control, robots, scenarios
+from fosmc import Bounds, Drive, control, metrics, robots, scenarios
 from fosmc.experiments.realism.runner import saturation
-from fosmc.sim import Sensor
+from fosmc.sim import Sensor, SimulationDiverged, SimulationResult
 from fosmc.sim.batch import simulate_batch
+from fosmc.sim.many import Run, RunSummary, simulate_many
 
-from ._batch_helpers import assert_same_run, single, varied_runs
+from ._batch_helpers import METRIC_RTOL, TRAJ_RTOL, assert_same_run, close, single, varied_runs
 
 ROBOT = robots.Puma560()
 CTRL = control.AFoFxNTSM.paper()
@@ -123,3 +128,94 @@ def test_a_large_batch():
     assert not batch.diverged.any()
     for b in (0, 1, 100, 254, 255):
         assert_same_run(batch, b, single(ROBOT, ctrls[b], sc, drive=drives[b]), 0.01)
+
+
+MANY_FIELDS = ("time", "q", "qd", "q_ref", "tau", "s", "adaptive")
+
+
+def _many_runs():  # one law (one compiled loop); horizons and periods make other batches
+    pert = ROBOT.perturbed(np.random.default_rng(4), 0.2)
+    return [
+        Run(ROBOT, CTRL, SC),
+        Run(ROBOT, CTRL.replace(delta4=60.0), SC),
+        Run(ROBOT, CTRL.replace(alpha=0.6), SC, drive=Drive(seed=7, noise=(1e-4, 1e-3))),
+        Run(pert, CTRL, SC.replace(q0=SC.q0 + 0.01), nominal=ROBOT),
+        Run(ROBOT, CTRL, SC, bounds=Bounds(q=1e-5)),  # diverges at once
+        Run(ROBOT, CTRL, scenarios.paper_case(2, 0.03)),  # another horizon
+        Run(ROBOT, CTRL, SC, control_dt=5e-4),  # another control period
+        Run(ROBOT, CTRL, SC, drive=Drive(delay=1)),
+    ]
+
+
+def _same_result(a, b, exact):
+    if isinstance(a, SimulationDiverged):
+        assert isinstance(b, SimulationDiverged)
+        assert str(a) == str(b) and a.reason == b.reason and a.time == b.time
+        return
+    assert isinstance(b, SimulationResult)
+    assert a.settings == b.settings
+    for f in MANY_FIELDS:
+        x, y = getattr(a, f), getattr(b, f)
+        assert np.array_equal(x, y) if exact else close(x, y, TRAJ_RTOL), f
+
+
+def test_simulate_many_gives_each_run_as_simulate_whatever_the_batch():
+    runs = _many_runs()
+    out = simulate_many(runs, engine="runs")
+    assert len(out) == len(runs)
+    assert isinstance(out[4], SimulationDiverged)
+    for run, got, alone in zip(runs, out, simulate_many(runs), strict=True):
+        want = single(run.robot, run.controller, run.scenario, nominal=run.nominal,
+                      drive=run.drive, bounds=run.bounds,
+                      control_dt=run.control_dt or 1e-3)  # fmt: skip
+        _same_result(want, alone, exact=True)  # engine="simulate": simulate's own loop
+        _same_result(want, got, exact=False)
+    for kw in ({"batch": 1}, {"batch": 2, "threads": 2}):  # other batches, other threads
+        for a, b in zip(out, simulate_many(runs, engine="runs", **kw), strict=True):
+            _same_result(a, b, exact=True)
+    rev = simulate_many(runs[::-1], engine="runs")[::-1]  # other neighbours
+    for a, b in zip(out, rev, strict=True):
+        _same_result(a, b, exact=True)
+
+
+def test_simulate_many_raises_or_returns_a_refused_run_in_its_place():
+    runs = [Run(ROBOT, CTRL, SC), Run(ROBOT, CTRL, SC, control_dt=3e-4)]  # 3e-4 / 1e-4 is fine
+    runs.append(Run(ROBOT, CTRL, SC, control_dt=1.5e-4))  # not a multiple of dt
+    for engine in ("simulate", "runs"):
+        with pytest.raises(ValueError, match="multiple"):
+            simulate_many(runs, engine=engine)
+        out = simulate_many(runs, errors="return", engine=engine)
+        assert isinstance(out[0], SimulationResult) and isinstance(out[1], SimulationResult)
+        assert isinstance(out[2], ValueError) and "multiple" in str(out[2])
+
+
+def test_simulate_many_refuses_bad_arguments():
+    with pytest.raises(TypeError, match=r"runs\[1\]"):
+        simulate_many([Run(ROBOT, CTRL, SC), (ROBOT, CTRL, SC)])
+    for kw, match in (({"engine": "fast"}, "engine"), ({"errors": "ignore"}, "errors"),
+                      ({"batch": 0}, "batch"), ({"threads": 0}, "threads")):  # fmt: skip
+        with pytest.raises(ValueError, match=match):
+            simulate_many([Run(ROBOT, CTRL, SC)], **kw)
+    assert simulate_many([]) == []
+
+
+def test_simulate_many_metrics_only_gives_each_runs_accumulated_metrics():
+    runs = _many_runs()
+    out = simulate_many(runs, engine="runs", metrics_only=True, t_w=0.02, settle=1e-3)
+    for run, got in zip(runs, out, strict=True):
+        want = single(run.robot, run.controller, run.scenario, nominal=run.nominal,
+                      drive=run.drive, bounds=run.bounds,
+                      control_dt=run.control_dt or 1e-3)  # fmt: skip
+        if isinstance(want, SimulationDiverged):
+            assert isinstance(got, SimulationDiverged) and str(got) == str(want)
+            continue
+        assert isinstance(got, RunSummary) and got.settings == want.settings
+        for w, win in enumerate(metrics.WINDOWS):
+            for name, fn in (("rms", metrics.rms), ("peak_tau", metrics.peak_torque),
+                             ("chattering", metrics.chattering)):  # fmt: skip
+                assert close(getattr(got, name)[w], fn(want, win, 0.02), METRIC_RTOL), name
+            assert close(got.effort[w], metrics.control_effort(want, win, 0.02), METRIC_RTOL)
+        assert close(got.settling, metrics.settling_time(want, 1e-3), METRIC_RTOL)
+        assert close(got.adaptive, want.adaptive[-1], METRIC_RTOL)
+    with pytest.raises(ValueError, match="metrics_only needs a batch engine"):
+        simulate_many(runs, metrics_only=True)

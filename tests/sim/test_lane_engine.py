@@ -133,3 +133,23 @@ def test_chunks_hold_at_most_64_runs_and_a_bounded_number_of_steps():
     long = lane_chunks(64, 1, LANE_STEPS_PER_CALL // 16)  # 16 runs a chunk at most
     assert long == [(0, 16), (16, 32), (32, 48), (48, 64)]
     assert lane_chunks(64, 1, 10**9) == [(i, i + 8) for i in range(0, 64, 8)]  # never below 8
+
+
+def test_simulate_many_on_the_lanes_gives_each_run_to_rounding_and_refuses_what_they_cannot():
+    from fosmc.sim import SimulationDiverged
+    from fosmc.sim.many import Run, simulate_many
+
+    from ._batch_helpers import close
+
+    runs = [Run(ROBOT, CTRL, SC, drive=d) for d in DRIVES.values()]
+    runs.append(Run(ROBOT, CTRL, SC, bounds=Bounds(q=1e-5)))  # diverges at once
+    for run, got in zip(runs, simulate_many(runs, engine="lanes"), strict=True):
+        want = single(ROBOT, CTRL, SC, drive=run.drive, bounds=run.bounds)
+        if isinstance(want, SimulationDiverged):
+            assert isinstance(got, SimulationDiverged) and got.reason == want.reason
+            continue
+        for f in ("q", "qd", "tau", "s", "adaptive"):
+            assert close(getattr(want, f), getattr(got, f), LANE_TRAJ_RTOL), f
+    corke = Run(robots.puma560_corke(3), CTRL, SC)
+    with pytest.raises(ValueError, match="cannot run on the lane engine"):
+        simulate_many([corke], engine="lanes")
