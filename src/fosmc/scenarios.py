@@ -258,9 +258,24 @@ class Scenario:
         """
         t = np.atleast_1d(np.asarray(t, float))
         out = [np.empty((t.size, self.n_dof)) for _ in range(3)]
+        if is_jitted(self.reference) and t.size > 1:  # one compiled loop, not a call a sample
+            _reference_loop(self.reference, t, self.reference_params, *out)
+            return out[0], out[1], out[2]
         for k, tk in enumerate(t):
             self.reference(tk, self.reference_params, out[0][k], out[1][k], out[2][k])
         return out[0], out[1], out[2]
+
+
+# The reference at many times: the kernel called sample by sample as from Python, in one
+# compiled loop (a specialisation per kernel, compiled in memory: a function taking a
+# dispatcher is not cached). Its flags are numba's defaults, as are those of a reference
+# kernel called from Python, so the samples are those of the Python loop to the bit
+# (tests/test_scenarios.py); the Python loop cost a realism run 0.11-0.2 s per 1e5 samples,
+# more than the simulation.
+@njit(fastmath=False, error_model="python")
+def _reference_loop(ref, t, p, q, qd, qdd):
+    for k in range(t.shape[0]):
+        ref(t[k], p, q[k], qd[k], qdd[k])
 
 
 # Section 5: q_d = [cos(πt/5) - 1, cos(πt/5 + π/2), cos(πt/5 + π/2) - 1], period 10 s.
