@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 
 from fosmc.experiments.runs import Executor, SweepWarning, publish, run_pending, scan_runs
-from fosmc.experiments.sweep import Sweep, run_one
+from fosmc.experiments.runs.runner import batches_of, run_batch
+from fosmc.experiments.sweep import Sweep, run_many, run_one
 
 SW = Sweep(controller="SMC", runs=3, horizon=0.05, perturbation=0.2, seed=11)
 
@@ -28,10 +29,35 @@ def test_rows_do_not_depend_on_executor_workers_or_batch_size(tmp_path):
     assert (ref.total, ref.done_before, ref.executed, ref.failed) == (3, 0, 3, [])
     run_pending(job, specs, tmp_path / "pool", "fp", Executor(None, workers=2, batch_size=2))
     run_pending(job, specs, tmp_path / "dask", "fp", Executor("local", workers=2, batch_size=3))
+    many = partial(run_many, SW)  # a task's runs in one compiled call
+    for name, ex in (("many1", Executor("serial", batch_size=3)),
+                     ("many2", Executor(None, workers=2, batch_size=2))):  # fmt: skip
+        run_pending(job, specs, tmp_path / name, "fp", ex, many=many)
     want = _strip(_rows(tmp_path / "serial"))
     assert [r["status"] for r in want] == ["ok"] * 3
-    assert _strip(_rows(tmp_path / "pool")) == want
-    assert _strip(_rows(tmp_path / "dask")) == want
+    for name in ("pool", "dask", "many1", "many2"):
+        assert _strip(_rows(tmp_path / name)) == want, name
+
+
+def test_batches_hold_one_group_each_in_plan_order():
+    specs = list(range(7))
+    assert batches_of(specs, 3) == [[0, 1, 2], [3, 4, 5], [6]]
+    assert batches_of(specs, 2, group=lambda i: i % 2) == [[0, 2], [4, 6], [1, 3], [5]]
+    assert batches_of([], 4) == []
+
+
+def test_a_batch_whose_trace_could_not_be_written_commits_the_others(tmp_path):
+    specs = SW.plan()
+    (tmp_path / "runs").mkdir()
+
+    def many(batch):
+        return [OSError(28, "No space left on device", "t.npz") if s.index == 1
+                else {"index": s.index, "status": "ok"} for s in batch]  # fmt: skip
+
+    out = run_batch(None, specs, str(tmp_path), "fp", None, many)
+    assert out["done"] == [0, 2]
+    assert out["failed"] == [(1, "unsaved", "t.npz: No space left on device")]
+    assert sorted(scan_runs(tmp_path, specs, "fp")[0]) == [0, 2]
 
 
 def test_a_rerun_runs_only_what_has_no_valid_run_file(tmp_path):

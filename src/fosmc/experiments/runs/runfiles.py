@@ -13,9 +13,7 @@ short, damaged or edited by hand. Neither is a signature: both come from what
 the folder holds, with no secret, so a row edited with its checksum
 recomputed by :func:`run_file`'s rule is counted. The run files are as
 trustworthy as their folder (``docs/architecture.md`` says why the format
-stays as it is).
-
-The caller holds the folder's lock (:func:`fosmc._io.folder_lock`).
+stays as it is). The caller holds the folder's lock (:func:`fosmc._io.folder_lock`).
 """
 
 from __future__ import annotations
@@ -100,9 +98,10 @@ def config_dict(sw: Any) -> dict:
     Returns
     -------
     dict
-        Field name -> JSON value.
+        Field name -> JSON value (not the default engine: the fingerprint of before it).
     """
-    d = {f.name: getattr(sw, f.name) for f in dataclasses.fields(sw) if f.name != "source"}
+    skip = {"source"} | ({"engine"} if getattr(sw, "engine", None) == "simulate" else set())
+    d = {f.name: getattr(sw, f.name) for f in dataclasses.fields(sw) if f.name not in skip}
     return json.loads(_canonical(d))
 
 

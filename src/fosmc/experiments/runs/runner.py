@@ -2,13 +2,17 @@
 
 A study declares its runs (specs, each with an ``index``), a pure job
 ``job(spec) -> row`` (a module-level function, or a :func:`functools.partial`
-of one, so that it pickles to a worker) and what to do with the rows.
+of one, so that it pickles to a worker) and what to do with the rows. It may
+also give ``many(specs) -> rows``, which runs a whole batch at once (through
+:func:`fosmc.sim.many.simulate_many`: one compiled call for the runs that
+share a loop), and a ``group(spec)`` key, so that a batch holds only runs of
+one group (of one law, say).
 :func:`run_pending` does the rest, the same way for every study:
 
 1. it reads the folder's run files (:func:`~fosmc.experiments.runs.runfiles.scan_runs`):
    a run whose file is valid for this study's fingerprint is done, whatever
    ran it (another process, an interrupted session, another machine);
-2. it hands the others out in batches through one executor
+2. it hands the others out in batches (of one group each) through one executor
    (:func:`~fosmc.experiments.runs.executors.map_tasks`: this process, a
    process pool, or a Dask cluster);
 3. each worker commits each finished run at once, atomically, as
@@ -17,13 +21,14 @@ of one, so that it pickles to a worker) and what to do with the rows.
 
 The rows are the same for the same specs whatever the executor, the number of
 workers or the batch size: each run's seed is in its spec, and the files, not
-the order in which they came back, are the result.
+the order in which they came back, are the result; ``many`` must give the
+rows that ``job`` gives, run by run (``tests/experiments/runs/test_runner.py``).
 """
 
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Hashable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +38,7 @@ from ..._validation import check_int
 from .executors import map_tasks
 from .runfiles import run_file, scan_runs, warn_problems
 
-__all__ = ["Executor", "Outcome", "run_batch", "run_pending"]
+__all__ = ["Executor", "Outcome", "batches_of", "run_batch", "run_pending"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,7 +130,8 @@ class Outcome:
 
 
 def run_batch(job: Callable[[Any], dict], specs: Sequence[Any], folder: str, fp: str,
-              keep: tuple[str, ...] | None) -> dict:  # fmt: skip
+              keep: tuple[str, ...] | None,
+              many: Callable[[Sequence[Any]], list] | None = None) -> dict:  # fmt: skip
     """Run a batch (in a worker) and commit each kept run at once, atomically.
 
     Parameters
@@ -140,6 +146,10 @@ def run_batch(job: Callable[[Any], dict], specs: Sequence[Any], folder: str, fp:
         The study's fingerprint, which each run file is hashed with.
     keep : tuple of str, optional
         The row statuses that are committed; None for every row.
+    many : callable, optional
+        ``many(specs) -> list``: the whole batch at once, per spec its row or
+        the ``OSError`` that kept its trace from being written. Default: ``job``
+        run by run.
 
     Returns
     -------
@@ -148,9 +158,12 @@ def run_batch(job: Callable[[Any], dict], specs: Sequence[Any], folder: str, fp:
     """
     runs = Path(folder) / "runs"
     done, failed = [], []
-    for spec in specs:
+    outs = many(specs) if many is not None else [None] * len(specs)
+    for spec, out in zip(specs, outs, strict=True):
         try:
-            row = job(spec)
+            if isinstance(out, OSError):
+                raise out
+            row = job(spec) if many is None else out
             status = str(row.get("status", ""))
             if keep is not None and status not in keep:
                 failed.append((spec.index, status, str(row.get("message", ""))))
@@ -164,6 +177,30 @@ def run_batch(job: Callable[[Any], dict], specs: Sequence[Any], folder: str, fp:
     return {"done": done, "failed": failed}
 
 
+def batches_of(todo: Sequence[Any], size: int,
+               group: Callable[[Any], Hashable] | None = None) -> list[list[Any]]:  # fmt: skip
+    """The runs to do, in batches of at most ``size``, each of one group.
+
+    Parameters
+    ----------
+    todo : sequence
+        The specs, in plan order.
+    size : int
+        Most specs per batch.
+    group : callable, optional
+        ``group(spec)``: a key; a batch holds specs of one key, in plan order.
+        Default: one group.
+
+    Returns
+    -------
+    list of list
+    """
+    groups: dict[Hashable, list[Any]] = {}
+    for s in todo:
+        groups.setdefault(None if group is None else group(s), []).append(s)
+    return [g[i : i + size] for g in groups.values() for i in range(0, len(g), size)]
+
+
 def run_pending(
     job: Callable[[Any], dict],
     specs: Sequence[Any],
@@ -173,6 +210,8 @@ def run_pending(
     *,
     keep: tuple[str, ...] | None = None,
     progress: Callable[[int, int], None] | None = None,
+    many: Callable[[Sequence[Any]], list] | None = None,
+    group: Callable[[Any], Hashable] | None = None,
 ) -> Outcome:
     """Run every spec that has no valid run file in ``folder`` yet.
 
@@ -194,6 +233,10 @@ def run_pending(
         The row statuses committed; default every row.
     progress : callable, optional
         ``progress(done, total)`` at the start and after each batch.
+    many : callable, optional
+        ``many(specs) -> list`` (picklable): a batch at once (:func:`run_batch`).
+    group : callable, optional
+        ``group(spec)``: batches hold specs of one key (:func:`batches_of`).
 
     Returns
     -------
@@ -222,7 +265,6 @@ def run_pending(
         if progress:
             progress(n_done, total)
 
-    size = executor.batch_size
-    batches = [todo[i : i + size] for i in range(0, len(todo), size)]
-    executor.map(run_batch, [(job, b, str(folder), fp, keep) for b in batches], finished)
+    batches = batches_of(todo, executor.batch_size, group)
+    executor.map(run_batch, [(job, b, str(folder), fp, keep, many) for b in batches], finished)
     return Outcome(total, before, len(todo), failed)
