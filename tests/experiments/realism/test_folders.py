@@ -140,3 +140,23 @@ def test_the_command_line_touches_neither_a_link_nor_the_folder_of_reproduce(tmp
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "holds the output of fosmc reproduce" in err
     assert tree(out) == before and out.stat().st_mtime_ns == stamp  # not even a probe file
+
+
+def test_the_engine_is_a_setting_in_the_fingerprint_only_when_not_the_default(capsys, tmp_path):
+    from fosmc.cli import main
+    from fosmc.experiments.realism import cli
+    from fosmc.experiments.realism.study import config
+    from fosmc.sim.many import ENGINES
+
+    assert cli.ENGINES == ENGINES  # the parser's spelled-out choices
+    with pytest.raises(SystemExit) as info:
+        main(["realism", "--quick", "--engine", "gpu", "--out", str(tmp_path / "r")])
+    assert info.value.code == 2 and "invalid choice: 'gpu'" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="unknown engine 'gpu'; valid values are 'simulate'"):
+        RealismSettings(engine="gpu")
+    st = RealismSettings.quick()
+    conds, ents = st.selected_conditions(), st.selected_entries()
+    assert "engine" not in config(st, conds, ents)  # a study of before the option resumes
+    lanes = RealismSettings.quick(engine="lanes")
+    assert config(lanes, conds, ents)["engine"] == "lanes"
+    assert not (tmp_path / "r").exists()

@@ -22,13 +22,13 @@ N_RUNS = 2 + 2 * 2  # ideal: 2 controllers; model_20: 2 seeds × 2 controllers
 def counted(monkeypatch):
     """Count the simulations made (the serial scheduler runs them in this process)."""
     calls = []
-    real = runner.simulate
+    real = runner.simulate_many
 
-    def simulate(*a, **k):
-        calls.append(1)
-        return real(*a, **k)
+    def simulate_many(runs, **k):
+        calls.extend([1] * len(runs))
+        return real(runs, **k)
 
-    monkeypatch.setattr(runner, "simulate", simulate)
+    monkeypatch.setattr(runner, "simulate_many", simulate_many)
     return calls
 
 
@@ -36,22 +36,22 @@ def test_a_killed_study_repeats_nothing(tmp_path, counted):
     out = tmp_path / "study"
 
     def kill(done, total):
-        if done >= 4:
+        if done >= 3:  # after the first task: one controller's 3 runs
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
         run_study(out, SMALL, scheduler="serial", progress=kill)
     first = sorted((out / "runs").glob("run-*.json"))
-    assert len(counted) == len(first) == 4 and not (out / "realism.json").exists()
+    assert len(counted) == len(first) == 3 and not (out / "realism.json").exists()
     stamps = {p.name: p.stat().st_mtime_ns for p in first}
     r = run_study(out, SMALL, scheduler="serial")
     here = [compile_platform()["fingerprint"]]
-    assert r["counts"] == {"total": N_RUNS, "done_before": 4, "executed": N_RUNS - 4,
+    assert r["counts"] == {"total": N_RUNS, "done_before": 3, "executed": N_RUNS - 3,
                            "skipped": [], "platforms": here}  # fmt: skip
     assert len(counted) == N_RUNS  # every run simulated exactly once
     assert all((out / "runs" / n).stat().st_mtime_ns == s for n, s in stamps.items())
     data = json.loads((out / "realism.json").read_text())
-    assert data["counts"]["executed"] == N_RUNS - 4 and data["quick"] is True
+    assert data["counts"]["executed"] == N_RUNS - 3 and data["quick"] is True
     again = run_study(out, SMALL, scheduler="serial")
     assert again["counts"]["executed"] == 0 and len(counted) == N_RUNS
     manifest = json.loads((out / "MANIFEST.json").read_text())
@@ -154,15 +154,19 @@ def test_the_report_says_when_runs_come_from_several_platforms():
     assert _platforms([]) == ""
 
 
-def test_a_dask_cluster_gives_the_tables_of_the_pool(tmp_path):
+def test_the_tables_do_not_depend_on_the_executor_the_workers_or_the_batch_size(tmp_path):
     small = RealismSettings.quick(conditions=("ideal", "torque_50"), entries=ENTRIES, horizon=1.5)
     pool = run_study(tmp_path / "pool", small, workers=2)
     dask = run_study(tmp_path / "dask", small, scheduler="local", workers=2)
-    assert dask["cells"] == pool["cells"]
+    one = run_study(tmp_path / "one", small, scheduler="serial", batch_size=1)  # a run a task
+    big = run_study(tmp_path / "big", small, workers=2, batch_size=16)  # a controller a task
+    assert dask["cells"] == pool["cells"] == one["cells"] == big["cells"]
     a = json.loads((tmp_path / "pool" / "realism.json").read_text())
-    b = json.loads((tmp_path / "dask" / "realism.json").read_text())
-    a.pop("date", None), b.pop("date", None)
-    assert a == b
+    a.pop("date", None)
+    for other in ("dask", "one", "big"):
+        b = json.loads((tmp_path / other / "realism.json").read_text())
+        b.pop("date", None)
+        assert a == b, other
 
 
 def test_a_study_killed_while_replacing_its_folder_resumes_from_it(tmp_path, counted):

@@ -1,4 +1,4 @@
-"""``fosmc realism [--quick] [--out DIR] [--scheduler ...] [--workers N] [--restart] [--quiet]``.
+"""``fosmc realism [--quick] [--out DIR] [--scheduler ...] [--workers N] [--engine E] ...``.
 
 Wired into :mod:`fosmc.cli` by :func:`add_parser`; :func:`main` runs it.
 """
@@ -13,6 +13,10 @@ from pathlib import Path
 __all__ = ["add_parser", "main"]
 
 DEFAULT_OUT, QUICK_OUT = "fosmc-realism", "fosmc-realism-quick"
+
+
+#: fosmc.sim.many.ENGINES, spelled out so that building the parser imports no simulator
+ENGINES = ("simulate", "runs", "auto", "lanes")
 
 
 def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -39,6 +43,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     p.add_argument("--seeds", type=int, help="seeds per random condition (default 8, 2 quick)")
     p.add_argument("--restart", action="store_true", help="discard the runs in --out and "
                    "start over")  # fmt: skip
+    p.add_argument("--engine", choices=ENGINES, default="simulate",  # simulate_many's
+                   help="the loop of each task's runs: 'simulate' (default; the page's numbers "
+                        "to the bit) or 'lanes'/'auto' (the vectorised batch engine, faster, "
+                        "to rounding)")  # fmt: skip
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=main)
     return p
@@ -48,6 +56,7 @@ def _settings(args: argparse.Namespace):
     from .study import RealismSettings
 
     changes = {} if args.seeds is None else {"seeds": args.seeds}
+    changes["engine"] = args.engine
     return RealismSettings.quick(**changes) if args.quick else RealismSettings(**changes)
 
 

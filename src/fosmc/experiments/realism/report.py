@@ -232,7 +232,9 @@ def write_report(out: Path, st, conds: list, ents: list, cells: dict, counts: di
     skipped = counts.get("skipped", [])
     blocks: list[tuple] = [
         ("h1", "fosmc realism: do the paper's claims survive a real PUMA 560?" + q),
-        ("p", f"Horizon {st.horizon:g} s, plant step {st.dt:g} s, start-up window [0, "
+        ("p", ("" if st.engine == "simulate" else f"Engine {st.engine!r} (numbers to rounding "
+               "of the single run's loop). ") +
+              f"Horizon {st.horizon:g} s, plant step {st.dt:g} s, start-up window [0, "
               f"{st.t_w:g} s), {st.seeds} seed(s) per random condition; {counts['total']} runs "
               f"({counts['executed']} simulated now, {counts['done_before']} found done). "
               f"{len(skipped)} run(s) failed with an error (not a divergence)"

@@ -26,13 +26,13 @@ import numpy as np
 
 from ... import metrics
 from ...sim import SimulationDiverged
+from ...sim.many import Run, simulate_many
 from ...sim.platform import compile_platform
-from ...simulation import simulate
 from . import conditions as cd
 from .controllers import Entry
 from .traces import save_trace, trace_path
 
-__all__ = ["KEEP", "TRACED", "RunSpec", "job", "plan", "run_one", "saturation"]
+__all__ = ["KEEP", "TRACED", "RunSpec", "job", "plan", "run_many", "run_one", "saturation"]
 
 # the statuses a run file is written for; a run that raised is attempted again on a rerun
 KEEP = ("ok", "diverged")
@@ -159,6 +159,39 @@ def _save_trace(path: Path, res: Any, setup: cd.RunSetup, spec: RunSpec, study: 
     save_trace(path, spec, study, arrays)
 
 
+def _start(spec: RunSpec, entry: Entry, cond: cd.Condition, horizon: float, dt: float) -> tuple[
+        dict, cd.RunSetup | None, Run | None]:  # fmt: skip
+    """The run's row so far, its setup and what to simulate (None, None if it raised)."""
+    row: dict[str, Any] = {"index": spec.index, "condition": spec.condition, "entry": spec.entry,
+                           "replicate": spec.replicate, "seed": spec.seed}  # fmt: skip
+    try:
+        st = cd.setup(cond, entry.case, horizon, dt, spec.seed)
+        row["payload"] = st.payload
+        run = Run(st.plant, entry.controller(), st.scenario, nominal=st.nominal, **st.kwargs)
+    except Exception as exc:  # recorded, the study goes on
+        return row | _error(exc), None, None
+    return row, st, run
+
+
+def _error(exc: BaseException) -> dict[str, Any]:
+    tb = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__, limit=3))
+    return {"status": "error", "message": f"{type(exc).__name__}: {exc} | {tb[-400:]}"}
+
+
+def _end(row: dict, st: cd.RunSetup, out: Any, spec: RunSpec, t_w: float,
+         traces: Path | None, study: str) -> dict:  # fmt: skip
+    """The row of a run from its result, divergence or error; its trace saved if it keeps one."""
+    if isinstance(out, SimulationDiverged):
+        return row | {"status": "diverged", "message": str(out), "t_diverged": out.time,
+                      "reason": out.reason}  # fmt: skip
+    if isinstance(out, Exception):
+        return row | _error(out)
+    row |= _row(out, st, t_w)
+    if spec.trace and traces is not None:
+        _save_trace(trace_path(traces, spec), out, st, spec, study)
+    return row
+
+
 def run_one(spec: RunSpec, entry: Entry, cond: cd.Condition, horizon: float, dt: float,
             t_w: float, traces: Path | None = None, study: str = "") -> dict:  # fmt: skip
     """Simulate one run and return its row; a divergence is recorded, never raised.
@@ -185,23 +218,71 @@ def run_one(spec: RunSpec, entry: Entry, cond: cd.Condition, horizon: float, dt:
     dict
         ``index``, ``condition``, ``entry``, ``replicate``, ``seed``, ``payload``,
         ``status`` ("ok", "diverged", "error") and the metrics.
+
+    Raises
+    ------
+    OSError
+        If its trace could not be written (the run is then not committed).
     """
-    row: dict[str, Any] = {"index": spec.index, "condition": spec.condition, "entry": spec.entry,
-                           "replicate": spec.replicate, "seed": spec.seed}  # fmt: skip
-    try:
-        st = cd.setup(cond, entry.case, horizon, dt, spec.seed)
-        row["payload"] = st.payload
-        res = simulate(st.plant, entry.controller(), st.scenario, nominal=st.nominal, **st.kwargs)
-    except SimulationDiverged as exc:
-        return row | {"status": "diverged", "message": str(exc), "t_diverged": exc.time,
-                      "reason": exc.reason}  # fmt: skip
-    except Exception as exc:  # recorded, the study goes on
-        msg = f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=3)[-400:]}"
-        return row | {"status": "error", "message": msg}
-    row |= _row(res, st, t_w)
-    if spec.trace and traces is not None:
-        _save_trace(trace_path(traces, spec), res, st, spec, study)
+    row = run_many([spec], {entry.key: entry}, horizon, dt, t_w, traces, study,
+                   conds={spec.condition: cond}, stamp=False)[0]  # fmt: skip
+    if isinstance(row, OSError):  # its trace could not be written
+        raise row
     return row
+
+
+def run_many(specs: list[RunSpec], entries: dict[str, Entry], horizon: float, dt: float,
+             t_w: float, traces: Path | None = None, study: str = "", *,
+             conds: dict[str, cd.Condition] | None = None, stamp: bool = True,
+             engine: str = "simulate") -> list:  # fmt: skip
+    """The rows of a batch of runs, simulated together where they share a loop.
+
+    The study's ``many`` for the runner (:func:`fosmc.experiments.runs.runner.run_batch`):
+    the runs go to :func:`fosmc.sim.many.simulate_many` (by default on the
+    single run's loop, so that each row is :func:`run_one`'s, to the bit).
+
+    Parameters
+    ----------
+    specs : list of RunSpec
+        The runs.
+    entries : dict
+        Entry key -> Entry.
+    horizon, dt, t_w : float
+        Simulated time, plant step and end of the start-up window, s.
+    traces : Path, optional
+        Folder for the traces of the traced runs.
+    study : str
+        The study's fingerprint, recorded in each trace.
+    conds : dict, optional
+        Condition key -> Condition; default :func:`.conditions.condition` of each.
+    stamp : bool, default True
+        Add ``platform`` to each row (as :func:`job`).
+    engine : str, default "simulate"
+        :func:`~fosmc.sim.many.simulate_many`'s engine (the study's setting).
+
+    Returns
+    -------
+    list
+        Per spec its row, or the ``OSError`` that kept its trace from being written.
+    """
+    conds = conds or {}
+    starts = [_start(s, entries[s.entry], conds.get(s.condition) or cd.condition(s.condition),
+                     horizon, dt) for s in specs]  # fmt: skip
+    todo = [i for i, (_, _, run) in enumerate(starts) if run is not None]
+    outs = dict(zip(todo, simulate_many([starts[i][2] for i in todo], errors="return",
+                                           engine=engine),
+                    strict=True))  # fmt: skip
+    rows: list[Any] = []
+    for i, (spec, (row, st, _)) in enumerate(zip(specs, starts, strict=True)):
+        try:
+            row = row if st is None else _end(row, st, outs[i], spec, t_w, traces, study)
+        except OSError as exc:  # its trace: the run is not committed, a rerun does it again
+            rows.append(exc)
+            continue
+        if stamp:
+            row["platform"] = _platform()
+        rows.append(row)
+    return rows
 
 
 @functools.cache
@@ -214,26 +295,26 @@ def job(spec: RunSpec, entries: dict[str, Entry], horizon: float, dt: float, t_w
         traces: Path | None, study: str = "") -> dict:  # fmt: skip
     """The study's job for the runner: one run's row, stamped with this worker's platform.
 
+    :func:`run_many` of one run; the row has ``platform``, the compile
+    platform's fingerprint of the worker that ran it (a cluster may mix machines).
+
     Parameters
     ----------
     spec : RunSpec
         The run.
-    entries : dict
-        Entry key -> Entry.
-    horizon, dt, t_w : float
-        Simulated time, plant step and end of the start-up window, s.
-    traces : Path, optional
-        Folder for the traces of the traced runs.
-    study : str
-        The study's fingerprint, recorded in each trace.
+    entries, horizon, dt, t_w, traces, study
+        As for :func:`run_many`.
 
     Returns
     -------
     dict
-        The row of :func:`run_one`, with ``platform``: the compile platform's
-        fingerprint of the worker that ran it (a cluster may mix machines).
+
+    Raises
+    ------
+    OSError
+        If its trace could not be written.
     """
-    row = run_one(spec, entries[spec.entry], cd.condition(spec.condition), horizon, dt, t_w,
-                  traces, study)  # fmt: skip
-    row["platform"] = _platform()
+    row = run_many([spec], entries, horizon, dt, t_w, traces, study)[0]
+    if isinstance(row, OSError):
+        raise row
     return row

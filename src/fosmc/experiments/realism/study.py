@@ -25,6 +25,7 @@ import math
 import re
 from collections.abc import Callable
 from functools import partial
+from operator import attrgetter
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +33,8 @@ import numpy as np
 
 from ... import __version__, metrics
 from ..._io import folder_lock
+from ..._validation import check_choice
+from ...sim.many import ENGINES
 from ...sim.platform import compile_platform
 from ..runs.ownership import check_own_folder, signature
 from ..runs.publish import publish, restore_interrupted_swap
@@ -78,6 +81,12 @@ class RealismSettings:
         Keys to run (default every condition and every controller).
     fair_dir : str, optional
         Folder of ``fair_case1.json`` and ``fair_case2.json`` (default the shipped data).
+    engine : {"simulate", "runs", "auto", "lanes"}, default "simulate"
+        The loop of each task's runs (:func:`fosmc.sim.many.simulate_many`):
+        "simulate" gives the shipped page's numbers to the bit; "lanes" (or
+        "auto") runs a task's runs of one controller on the vectorised lane
+        engine, faster, to rounding (a chattering run carries rounding far;
+        ``docs/speed.md``). It is part of the fingerprint unless "simulate".
     """
 
     horizon: float = 20.0
@@ -89,6 +98,7 @@ class RealismSettings:
     conditions: tuple[str, ...] | None = None
     entries: tuple[str, ...] | None = None
     fair_dir: str | None = None
+    engine: str = "simulate"
 
     @classmethod
     def quick(cls, **changes: Any) -> RealismSettings:
@@ -116,6 +126,7 @@ class RealismSettings:
                                  f"got {v!r}")  # fmt: skip
         for c in self.conditions or ():
             cd.condition(c)
+        check_choice("engine", self.engine, ENGINES)
 
     def selected_conditions(self) -> list[cd.Condition]:
         """The conditions of the study, in table order.
@@ -156,9 +167,11 @@ def config(st: RealismSettings, conds: list[cd.Condition], ents: list[ct.Entry])
     conds, ents : list
         The conditions and controllers.
     """
+    fields = dataclasses.asdict(st) | {"conditions": None, "entries": None}
+    if st.engine == "simulate":  # the fingerprint of a study from before the option
+        del fields["engine"]
     d = {
-        "study": "fosmc realism", "format": STUDY_FORMAT, "run_format": RUN_FORMAT,
-        **(dataclasses.asdict(st) | {"conditions": None, "entries": None}),
+        "study": "fosmc realism", "format": STUDY_FORMAT, "run_format": RUN_FORMAT, **fields,
         "condition_table": [dataclasses.asdict(c) for c in conds],
         "controllers": [dataclasses.asdict(e) for e in ents],
     }  # fmt: skip
@@ -259,6 +272,7 @@ def run_study(
     restart: bool = False,
     progress: Callable[[int, int], None] | None = None,
     log: Callable[[str], None] | None = None,
+    batch_size: int = 4,
 ) -> dict:
     """Run (or resume) the study into ``out`` and write its report.
 
@@ -276,6 +290,9 @@ def run_study(
         ``progress(done, total)`` over the runs.
     log : callable, optional
         Receives one-line notes.
+    batch_size : int, default 4
+        Runs per task (one controller's; simulated together with a batch
+        ``engine``). The numbers do not depend on it.
 
     Returns
     -------
@@ -310,11 +327,16 @@ def run_study(
         check_fingerprint(out, "realism-study", cfg, has_runs, "runs")
         specs = runner.plan(conds, ents, st.seeds, st.seed)
         (out / "traces").mkdir(parents=True, exist_ok=True)
-        job = partial(runner.job, entries={e.key: e for e in ents}, horizon=st.horizon, dt=st.dt,
-                      t_w=st.t_w, traces=out / "traces", study=fp)  # fmt: skip
+        args = {"entries": {e.key: e for e in ents}, "horizon": st.horizon, "dt": st.dt,
+                "t_w": st.t_w, "traces": out / "traces", "study": fp}  # fmt: skip
+        many = partial(runner.run_many, **args, engine=st.engine)
         _redo_bad_traces(out, specs, fp, log)
-        done = run_pending(job, specs, out, fp, Executor(scheduler, workers),
-                           keep=runner.KEEP, progress=progress)  # fmt: skip
+        # a task is a batch of one controller's runs, simulated together (runner.run_many)
+        done = run_pending(partial(runner.job, **args), specs, out, fp,
+                           Executor(scheduler, workers, batch_size), keep=runner.KEEP,
+                           progress=progress,
+                           many=many,
+                           group=attrgetter("entry"))  # fmt: skip
         counts = {"total": done.total, "done_before": done.done_before,
                   "executed": done.executed, "skipped": done.failed}  # fmt: skip
         if log and counts["done_before"]:
