@@ -9,6 +9,11 @@ the same process tree; the pool and the cluster use every core. The serial
 loop is measured on a subset and scaled per run. Parallel efficiency is the
 speed-up over serial divided by the number of workers.
 
+A second table times one process's loop over the same runs with each engine of
+:func:`fosmc.sim.many.simulate_many` (the sweep's ``engine``): "simulate" (each
+run by ``fosmc.simulate``, the default) and "auto" (a task of 64 runs on the
+vectorised lane engine), in the same run, after each has compiled.
+
 ``--against REV`` times the process-pool sweep of this checkout against git
 revision REV (``git archive``), in fresh processes with their own loop caches,
 alternated for ``--rounds`` rounds, and prints the ratio (the machine is shared:
@@ -102,6 +107,28 @@ def main() -> None:
         eff = su / (1 if name.startswith("serial") else workers)
         print(f"| {name} | {t:.1f} | {n / t:.2f} | {su:.2f}x | {100 * eff:.0f} % |")
     print(f"\n{ok} of {n} runs finished ok (the others are recorded as diverged).")
+    engines(sw, n_serial * 4)
+
+
+def engines(sw: Sweep, n: int) -> None:
+    """One process: the sweep's runs by each engine of simulate_many, timed in one run."""
+    root = Path(tempfile.mkdtemp(prefix="fosmc-bench-"))
+    times = {}
+    try:
+        for engine in ("simulate", "auto"):
+            base = {**sw.__dict__, "runs": n, "engine": engine}
+            run_sweep(Sweep(**{**base, "runs": 2}), root / f"warm-{engine}",
+                      executor=Executor("serial"))  # fmt: skip
+            t0 = time.perf_counter()
+            run_sweep(Sweep(**base), root / engine, executor=Executor("serial", batch_size=64))
+            times[engine] = time.perf_counter() - t0
+    finally:
+        shutil.rmtree(root, ignore_errors=True)
+    print(f"\n### One process, {n} runs of Case 2 ({sw.horizon:g} s), by engine\n")
+    print("| engine | wall time (s) | runs / s | against simulate |")
+    print("|---|---|---|---|")
+    for name, t in times.items():
+        print(f"| {name} | {t:.1f} | {n / t:.2f} | {times['simulate'] / t:.2f}x |")
 
 
 if __name__ == "__main__":

@@ -67,6 +67,8 @@ def _strip(rows):
          "must not exceed control_dt"),
         ('[controller]\nname = "SMC"\n[axes]\nk = { low = 5.0, high = 1.0 }\n', "axes.k",
          "need low < high"),
+        ('[controller]\nname = "SMC"\n[sweep]\nengine = "gpu"\n', "sweep.engine",
+         "must be one of simulate, runs, auto, lanes"),
         ("[controller]\n", "controller.name", "missing"),
         ("not = [valid\n", "<file>", "not valid TOML"),
     ],
@@ -94,6 +96,24 @@ def test_serial_equals_pool(tmp_path):
     run_sweep(sw, tmp_path / "pool", executor=Executor(workers=2, batch_size=1))
     assert _strip(read_rows(tmp_path / "serial")) == _strip(read_rows(tmp_path / "pool"))
     assert all(r["status"] == "ok" for r in read_rows(tmp_path / "pool"))
+
+
+@pytest.mark.slow  # compiles the lane engine for AFoFxNTSM (~50 s); CI's slow step runs it
+def test_a_sweep_on_the_lane_engine_gives_the_same_rows_to_rounding(tmp_path):
+    sw = load_sweep(_write(tmp_path, SMALL))
+    lanes = Sweep(**{**sw.__dict__, "engine": "auto"})
+    run_sweep(sw, tmp_path / "simulate", executor=Executor(scheduler="serial", batch_size=6))
+    run_sweep(lanes, tmp_path / "lanes", executor=Executor(workers=2, batch_size=3))
+    a, b = read_rows(tmp_path / "simulate"), read_rows(tmp_path / "lanes")
+    assert [r["status"] for r in a] == [r["status"] for r in b] == ["ok"] * 6
+    for ra, rb in zip(a, b, strict=True):
+        for k, v in ra.items():  # the lane engine's bound (tests/sim/test_lane_engine.py)
+            if isinstance(v, float) and k != "seed":
+                assert rb[k] == pytest.approx(v, rel=1e-8, abs=1e-12), k
+            else:
+                assert rb[k] == v, k
+    with pytest.raises(Exception, match="engine"):  # another loop: another fingerprint
+        run_sweep(lanes, tmp_path / "simulate", executor=Executor(scheduler="serial"))
 
 
 def test_dask_local_cluster_equals_local_pool(tmp_path):

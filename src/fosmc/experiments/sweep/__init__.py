@@ -18,7 +18,7 @@ from .checks import (
 from .config import METRICS, Sweep, validate
 from .plan import RunDraws, RunSpec, nominal_setup, plan_runs, run_setup
 from .registry import ROBOTS, SCENARIOS, URDF_EXAMPLES, default_scenario, make_robot, with_friction
-from .study import SweepIncomplete, run_one, run_sweep
+from .study import SweepIncomplete, run_many, run_one, run_sweep
 from .tables import read_rows, stored_sweep, summarize, write_table
 from .toml_file import FOREIGN, SECTIONS, check_sections, from_config, from_dict, load_sweep
 
@@ -51,6 +51,7 @@ __all__ = [
     "plan_runs",
     "read_rows",
     "read_toml",
+    "run_many",
     "run_one",
     "run_setup",
     "run_sweep",

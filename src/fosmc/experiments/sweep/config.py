@@ -15,6 +15,7 @@ import math
 from typing import Any
 
 from ... import control
+from ...sim.many import ENGINES
 from .checks import (
     EXPECTED,
     ConfigError,
@@ -80,6 +81,12 @@ class Sweep:
         Divergence threshold on |q - q_d|, rad.
     metrics : tuple of str
         Metrics kept per run (see ``METRICS``).
+    engine : {"simulate", "runs", "auto", "lanes"}
+        The loop of each task's runs (:func:`fosmc.sim.many.simulate_many`):
+        "simulate" (each run by :func:`fosmc.simulate`, its numbers to the bit)
+        or a batch engine; "auto" puts a task's runs on the vectorised lane
+        engine where it applies (the PUMA 560 with the paper's scenario), to
+        rounding. Part of the fingerprint unless "simulate".
     source : str
         Where the description came from (for messages).
 
@@ -111,6 +118,7 @@ class Sweep:
     initial_error: float = 0.0
     q_bound: float = 10.0
     metrics: tuple = ("rms", "peak_torque", "chattering", "control_effort", "settling_time")
+    engine: str = "simulate"
     source: str = "<python>"
 
     def __post_init__(self) -> None:
@@ -312,6 +320,9 @@ def validate(sw: Sweep) -> dict[str, Any]:
         if m not in METRICS:
             raise ConfigError(src, "sweep.metrics",
                               f"unknown metric {m!r}; available: {', '.join(METRICS)}")  # fmt: skip
+    if sw.engine not in ENGINES:
+        raise ConfigError(src, "sweep.engine", f"must be one of {', '.join(ENGINES)}, got "
+                          f"{describe(sw.engine)}")  # fmt: skip
     if not isinstance(sw.source, str):
         raise ConfigError("<python>", "source", f"expected a string, got {describe(sw.source)}")
     n, friction = _check_robot(sw)

@@ -37,6 +37,7 @@ TOML layout (every key optional unless marked)::
     runs = 10            # repetitions per grid point
     seed = 0
     metrics = ["rms", "peak_torque", "chattering", "control_effort", "settling_time"]
+    engine = "simulate"  # or "auto": a task's runs on the vectorised lane engine, to rounding
 
     [controller]
     name = "AFoFxNTSM"   # required, a registered controller
@@ -91,7 +92,7 @@ import numpy as np
 from ... import control, metrics
 from ..._io import atomic_save_path, folder_lock
 from ...sim import Bounds, Drive, SimulationDiverged
-from ...simulation import simulate
+from ...sim.many import Run, RunSummary, simulate_many
 from ..runs.ownership import check_study_folder
 from ..runs.runfiles import (
     check_fingerprint,
@@ -106,17 +107,30 @@ from .config import Sweep
 from .plan import RunSpec, run_setup
 from .tables import write_table
 
-__all__ = ["SweepIncomplete", "run_one", "run_sweep"]
+__all__ = ["SweepIncomplete", "run_many", "run_one", "run_sweep"]
 
 
 class SweepIncomplete(RuntimeError):
     """Some runs could not be saved; the others are, and a rerun does the missing ones."""
 
 
+# a metric -> the accumulator of fosmc.sim.many.RunSummary that holds it (the whole run,
+# fosmc.metrics.WINDOWS[2]; settling in the band 1e-2 rad); iae is not accumulated
+ACCUMULATED = {
+    "rms": lambda s: s.rms[2],
+    "peak_torque": lambda s: s.peak_tau[2],
+    "chattering": lambda s: s.chattering[2],
+    "control_effort": lambda s: [s.effort[2]],
+    "settling_time": lambda s: s.settling,
+}
+
+
 def _metrics(sw: Sweep, res: Any) -> dict[str, float]:
     row = {}
     for m in sw.metrics:
-        if m == "settling_time":
+        if isinstance(res, RunSummary):
+            v = ACCUMULATED[m](res)
+        elif m == "settling_time":
             v = metrics.settling_time(res, 1e-2)
         elif m == "control_effort":
             v = [metrics.control_effort(res)]
@@ -128,6 +142,49 @@ def _metrics(sw: Sweep, res: Any) -> dict[str, float]:
         else:
             for j, x in enumerate(v):
                 row[f"{m}.q{j + 1}"] = float(x)
+    return row
+
+
+def _start(sw: Sweep, spec: RunSpec) -> tuple[dict, Run | None]:
+    """The run's row so far and what to simulate (None if it raised: the row says why)."""
+    row: dict[str, Any] = {"index": spec.index, "seed": spec.seed}
+    row |= {f"gain.{k}": v for k, v in spec.gains.items()}
+    row |= {"disturbance_scale": None, "uncertainty_scale": None}  # drawn when the run starts
+    try:
+        ctrl = control.get(sw.controller).paper().replace(**spec.gains)
+        run = run_setup(sw, spec)
+        row |= {"disturbance_scale": run.disturbance_scale,
+                "uncertainty_scale": run.uncertainty_scale}  # fmt: skip
+        return row, Run(
+            run.plant,
+            ctrl,
+            run.scenario,
+            nominal=run.nominal,
+            drive=Drive(seed=spec.seed % (2**31)),
+            bounds=Bounds(q=sw.q_bound),
+        )
+    except Exception as exc:  # a run that raises is recorded, the sweep goes on
+        return row | _error(exc), None
+
+
+def _error(exc: BaseException) -> dict[str, str]:
+    tb = "".join(traceback.format_exception(type(exc), exc, exc.__traceback__, limit=2))
+    return {"status": "error", "message": f"{type(exc).__name__}: {exc} | {tb[-300:]}"}
+
+
+def _end(sw: Sweep, spec: RunSpec, row: dict, res: Any, traces: Path | None) -> dict:
+    """The row from the run's result (its trace saved), divergence or error."""
+    if isinstance(res, SimulationDiverged):
+        return row | {"status": "diverged", "message": str(res)}
+    if isinstance(res, Exception):
+        return row | _error(res)
+    try:
+        row |= _metrics(sw, res)
+    except Exception as exc:  # a metric that raises is recorded, the sweep goes on
+        return row | _error(exc)
+    row["status"], row["message"] = "ok", ""
+    if traces is not None and not isinstance(res, RunSummary):
+        atomic_save_path(traces / f"run-{spec.index:06d}.npz", res.save)
     return row
 
 
@@ -153,30 +210,52 @@ def run_one(sw: Sweep, spec: RunSpec, traces: Path | None = None) -> dict:
     dict
         The run's row.
     """
-    row: dict[str, Any] = {"index": spec.index, "seed": spec.seed}
-    row |= {f"gain.{k}": v for k, v in spec.gains.items()}
-    row |= {"disturbance_scale": None, "uncertainty_scale": None}  # drawn when the run starts
-    res = None
-    try:
-        ctrl = control.get(sw.controller).paper().replace(**spec.gains)
-        run = run_setup(sw, spec)
-        row |= {"disturbance_scale": run.disturbance_scale,
-                "uncertainty_scale": run.uncertainty_scale}  # fmt: skip
-        res = simulate(run.plant, ctrl, run.scenario, dt=sw.dt, control_dt=sw.control_dt,
-                       nominal=run.nominal, drive=Drive(seed=spec.seed % (2**31)),
-                       bounds=Bounds(q=sw.q_bound))  # fmt: skip
-        row |= _metrics(sw, res)
-        row["status"], row["message"] = "ok", ""
-    except SimulationDiverged as exc:
-        row["status"], row["message"] = "diverged", str(exc)
-        res = None
-    except Exception as exc:  # a run that raises is recorded, the sweep goes on
-        row["status"] = "error"
-        row["message"] = f"{type(exc).__name__}: {exc} | {traceback.format_exc(limit=2)[-300:]}"
-        res = None
-    if traces is not None and res is not None:
-        atomic_save_path(traces / f"run-{spec.index:06d}.npz", res.save)
+    row = run_many(sw, [spec], traces)[0]
+    if isinstance(row, OSError):
+        raise row
     return row
+
+
+def run_many(sw: Sweep, specs: list[RunSpec], traces: Path | None = None) -> list:
+    """The rows of a batch of runs, simulated in one compiled call (:func:`run_one`'s rows).
+
+    The sweep's ``many`` for the runner
+    (:func:`fosmc.experiments.runs.runner.run_batch`): the runs go to
+    :func:`fosmc.sim.many.simulate_many` on the sweep's ``engine``; with the
+    default, the single run's loop, each row is the one :func:`run_one` gives,
+    to the bit. On a batch engine, without traces to save and with only
+    accumulated metrics (:data:`ACCUMULATED`), the runs keep no trace and their
+    metrics are those accumulated as they ran (to rounding of NumPy's sums).
+
+    Parameters
+    ----------
+    sw : Sweep
+        The sweep.
+    specs : list of RunSpec
+        Runs of its plan.
+    traces : Path, optional
+        The folder of the time series.
+
+    Returns
+    -------
+    list
+        Per spec its row, or the ``OSError`` that kept its trace from being written.
+    """
+    starts = [_start(sw, s) for s in specs]
+    todo = [i for i, (_, run) in enumerate(starts) if run is not None]
+    # on a batch engine with no trace to save, the metrics accumulated as the runs go
+    only = sw.engine != "simulate" and traces is None and set(sw.metrics) <= set(ACCUMULATED)
+    got = simulate_many([starts[i][1] for i in todo], dt=sw.dt, control_dt=sw.control_dt,
+                        errors="return", engine=sw.engine, metrics_only=only,
+                        t_w=sw.horizon / 2)  # fmt: skip
+    res = dict(zip(todo, got, strict=True))
+    rows: list[Any] = []
+    for i, (spec, (row, run)) in enumerate(zip(specs, starts, strict=True)):
+        try:
+            rows.append(row if run is None else _end(sw, spec, row, res[i], traces))
+        except OSError as exc:
+            rows.append(exc)
+    return rows
 
 
 def run_sweep(
@@ -259,7 +338,8 @@ def run_sweep(
             log(f"resuming: {n_done} of {total} runs already done in {out}")
         traces = out / "traces" if save_traces else None
         outcome = run_pending(partial(run_one, sw, traces=traces), specs, out, fp, executor,
-                              progress=progress)  # fmt: skip
+                              progress=progress,
+                              many=partial(run_many, sw, traces=traces))  # fmt: skip
         unsaved = [(i, msg) for i, _, msg in outcome.failed]
         good, _ = scan_runs(out, specs, fp)  # the files are the truth
         table = write_table(out, [good[i] for i in sorted(good)])

@@ -20,7 +20,7 @@ from .config import Sweep
 __all__ = ["FOREIGN", "SECTIONS", "check_sections", "from_config", "from_dict", "load_sweep"]
 
 SECTIONS: dict[str, frozenset[str] | None] = {
-    "sweep": frozenset({"runs", "seed", "metrics"}),
+    "sweep": frozenset({"runs", "seed", "metrics", "engine"}),
     "controller": frozenset({"name", "gains"}),
     "robot": frozenset({"name", "perturbation", "viscous", "coulomb"}),
     "scenario": frozenset(
@@ -142,7 +142,7 @@ def from_dict(data: dict, source: str = "<dict>", *,
         "controller": ctrl["name"], "gains": dict(ctrl.get("gains", {})), "grid": grid,
         "random": rand, "source": source,
     }  # fmt: skip
-    for key in ("runs", "seed"):
+    for key in ("runs", "seed", "engine"):
         if key in sw:
             kw[key] = sw[key]
     if "metrics" in sw:
