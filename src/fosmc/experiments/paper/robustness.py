@@ -18,7 +18,7 @@ import numpy as np
 
 from ... import control, metrics, robots
 from ...sim import SimulationDiverged, SimulationResult
-from ...simulation import simulate
+from ...sim.many import Run, simulate_many
 from .readings import INITIAL, reading_scenario
 
 __all__ = ["BASE", "Setting", "apply_controller", "run_summaries", "setting_scenario", "toggles"]
@@ -207,16 +207,15 @@ def run_summaries(
     out: dict[str, dict] = {}
     kept: dict[str, SimulationResult] = {}
     step = min(dt, setting.control_dt)
-    for name, (case, ctrl) in runs.items():
-        if progress is not None:
-            progress(f"{name} [{setting.label}]")
-        sc = setting_scenario(case, setting)
-        try:
-            res = simulate(
-                robot, apply_controller(ctrl, setting), sc, dt=step, control_dt=setting.control_dt
-            )
-        except SimulationDiverged as exc:
-            out[name] = {"status": "diverged", "reason": str(exc)}
+    if progress is not None:
+        progress(f"{len(runs)} runs [{setting.label}]")
+    batch = [Run(robot, apply_controller(ctrl, setting), setting_scenario(case, setting))
+             for case, ctrl in runs.values()]  # fmt: skip
+    # one compiled call for the runs of one law (the single run's loop: simulate's numbers)
+    results = simulate_many(batch, dt=step, control_dt=setting.control_dt)
+    for name, res in zip(runs, results, strict=True):
+        if isinstance(res, SimulationDiverged):
+            out[name] = {"status": "diverged", "reason": str(res)}
             continue
         m = {"status": "ok", **metrics.summary(res, t_w), "l_hat_growth": _drift(res)}
         m["l_hat_final"] = res.adaptive[-1].tolist()
