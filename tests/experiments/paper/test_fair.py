@@ -91,9 +91,12 @@ def test_build_controller_maps_the_tied_and_scaled_gains():
     p = fair.paper_params("ATDENTSM")
     back = fair.build_controller("ATDENTSM", p)
     np.testing.assert_allclose(back.mbar, fair.start_controller("ATDENTSM").mbar)
+    # ... but for l̂(0) = 0, which lies below its log box and is clipped to its lower end
+    lo = fair.SPACES["AFoFxNTSM"]["l_hat0"].lo
     assert fair.build_controller("AFoFxNTSM", fair.paper_params("AFoFxNTSM")) == (
-        control.AFoFxNTSM.paper()
+        control.AFoFxNTSM.paper().replace(l_hat0=(lo, lo, lo))
     )
+    assert fair.paper_params("ATDENTSM")["k0"] == fair.SPACES["ATDENTSM"]["k0"].lo
 
 
 def test_every_space_is_inside_the_gain_ranges():
@@ -118,7 +121,10 @@ def test_a_tiny_study_is_seeded_and_starts_at_the_paper_gains():
     assert len(a) == 6
     assert [r["params"] for r in a] == [r["params"] for r in b]
     assert a[0]["params"] == fair.paper_params("ATDENTSM")
-    direct = fair.evaluate(fair.start_controller("ATDENTSM"), 2, horizon=1.5, t_w=0.5)
+    # the start gains as the box holds them (K̂(0) = 0 clipped to the lower end of k0's box)
+    start = fair.build_controller("ATDENTSM", fair.paper_params("ATDENTSM"))
+    assert start == fair.start_controller("ATDENTSM").replace(k0=fair.SPACES["ATDENTSM"]["k0"].lo)
+    direct = fair.evaluate(start, 2, horizon=1.5, t_w=0.5)
     assert a[0]["metrics"]["rms_steady"] == direct["rms_steady"]
 
 

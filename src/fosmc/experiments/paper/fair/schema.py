@@ -29,8 +29,10 @@ is a JSON object with
   and ``startup_cap`` (a finite number > 0, or null).
 
 A record is ``{"trial", "params", "metrics"}``: ``trial`` an integer >= 0;
-``params`` every searched gain of the controller (``SPACES[name]``), each a
-finite number within its search box; ``metrics`` a ``status`` of ``"ok"`` or
+``params`` every searched gain of the controller, each a finite number within
+its search box: the boxes of the file's ``provenance.spaces`` (controller ->
+gain -> ``{lo, hi}``, each gain one of today's ``SPACES[name]``), or today's
+``SPACES[name]`` for a file without them; ``metrics`` a ``status`` of ``"ok"`` or
 ``"diverged"``. The metrics of a finished (``"ok"``) record hold at least the
 steady RMS, peak torque and chattering, the start-up peak torque and the
 settling time, and every metric is a number >= 0 and finite, but for the
@@ -136,24 +138,57 @@ def _per_controller(x: Any, path: str, case: int, check: Callable[[str, Any, str
                                  f"{', '.join(names)})")  # fmt: skip
 
 
-def _record(name: str, rec: Any, path: str, *, finished: bool, extra: tuple[str, ...] = ()) -> None:
-    """A trial record of ``name``; ``finished``: its status must be "ok"."""
+def _spaces(data: dict, case: int) -> dict[str, dict[str, tuple[float, float]]]:
+    """The boxes the file's search drew from: ``provenance.spaces``, else today's SPACES.
+
+    A file is checked against the boxes it was searched in, so that widening a box
+    (issue 24) does not refuse the fronts of an earlier search; each of its gains must
+    still be one that :func:`~fosmc.experiments.paper.fair.space.build_controller` takes.
+    """
+    today = {n: {k: (p.lo, p.hi) for k, p in SPACES[n].items()} for n in CASES[case]}
+    prov = data.get("provenance")
+    if not isinstance(prov, dict) or "spaces" not in prov:
+        return today
+    out: dict[str, dict[str, tuple[float, float]]] = {}
+
+    def one(name: str, x: Any, path: str) -> None:
+        box: dict[str, tuple[float, float]] = {}
+        for k, b in _object(x, path).items():
+            p = _join(path, k)
+            if k not in SPACES[name]:
+                raise _Invalid(p, f"is not a gain of {name} ({', '.join(SPACES[name])})")
+            _object(b, p, ("lo", "hi"))
+            lo, hi = b["lo"], b["hi"]
+            if not (_is_number(lo) and _is_number(hi) and math.isfinite(lo)
+                    and math.isfinite(hi) and lo <= hi):  # fmt: skip
+                raise _fail(p, "a box {lo, hi} of finite numbers, lo <= hi", b)
+            box[k] = (float(lo), float(hi))
+        out[name] = box
+
+    _per_controller(prov["spaces"], "provenance.spaces", case, one)
+    return out
+
+
+def _record(name: str, rec: Any, path: str, *, finished: bool, extra: tuple[str, ...] = (),
+            space: dict[str, tuple[float, float]] | None = None) -> None:  # fmt: skip
+    """A trial record of ``name`` in ``space`` (default today's); ``finished``: status "ok"."""
     _object(rec, path, ("trial", "params", "metrics"))
     _integer(rec["trial"], f"{path}.trial", 0)
     params = _object(rec["params"], f"{path}.params")
-    space = SPACES[name]
+    if space is None:
+        space = {k: (p.lo, p.hi) for k, p in SPACES[name].items()}
     for k in params:
         if k not in space:
             raise _Invalid(f"{path}.params.{k}", f"is not a searched gain of {name} "
                                                  f"({', '.join(space)})")  # fmt: skip
-    for k, box in space.items():
+    for k, (lo, hi) in space.items():
         if k not in params:
             raise _Invalid(f"{path}.params", f"lacks the gain {k!r} of {name}")
         v = params[k]
-        if not (_is_number(v) and math.isfinite(v) and box.lo <= v <= box.hi):
+        if not (_is_number(v) and math.isfinite(v) and lo <= v <= hi):
             raise _fail(
                 f"{path}.params.{k}",
-                f"a finite number within its search box [{box.lo:g}, {box.hi:g}]",
+                f"a finite number within its search box [{lo:g}, {hi:g}]",
                 v,
             )
     m = _object(rec["metrics"], f"{path}.metrics", ("status",))
@@ -179,14 +214,15 @@ def _record(name: str, rec: Any, path: str, *, finished: bool, extra: tuple[str,
             _metric(v, p, inf=k == "settling")
 
 
-def _front(name: str, x: Any, path: str, *, empty: bool, extra: tuple[str, ...] = ()) -> None:
+def _front(name: str, x: Any, path: str, *, empty: bool, extra: tuple[str, ...] = (),
+           space: dict[str, tuple[float, float]] | None = None) -> None:  # fmt: skip
     if not isinstance(x, list):
         raise _fail(path, "a list of trial records", x)
     if not x and not empty:
         raise _Invalid(path, f"is empty: the search found no feasible trial of {name}, and a "
                              "claim cannot be judged on an empty front")  # fmt: skip
     for i, rec in enumerate(x):
-        _record(name, rec, f"{path}[{i}]", finished=True, extra=extra)
+        _record(name, rec, f"{path}[{i}]", finished=True, extra=extra, space=space)
 
 
 def _check(data: Any, case: int) -> None:
@@ -201,17 +237,18 @@ def _check(data: Any, case: int) -> None:
         raise _fail("case", f"the integer {case}", c)
     if c != case:
         raise _Invalid("case", f"is {c}, not {case}: this is the data of another case")
+    sp = _spaces(data, case)
     _per_controller(data["fronts"], "fronts", case,
-                    lambda n, x, p: _front(n, x, p, empty=False))  # fmt: skip
+                    lambda n, x, p: _front(n, x, p, empty=False, space=sp[n]))  # fmt: skip
     _per_controller(data["fronts_n"], "fronts_n", case,
-                    lambda n, x, p: _front(n, x, p, empty=True))  # fmt: skip
+                    lambda n, x, p: _front(n, x, p, empty=True, space=sp[n]))  # fmt: skip
     _per_controller(data["paper"], "paper", case,
-                    lambda n, x, p: _record(n, x, p, finished=False))  # fmt: skip
+                    lambda n, x, p: _record(n, x, p, finished=False, space=sp[n]))  # fmt: skip
     _per_controller(
         data["chosen"],
         "chosen",
         case,
-        lambda n, x, p: None if x is None else _record(n, x, p, finished=True),
+        lambda n, x, p: None if x is None else _record(n, x, p, finished=True, space=sp[n]),
     )
 
     def convergence(name: str, x: Any, path: str) -> None:
@@ -237,7 +274,8 @@ def _check(data: Any, case: int) -> None:
     _integer(bt["2N"], "provenance.budget_trials.2N", 1)
     if "nearest_paper_rms" in data:
         _per_controller(data["nearest_paper_rms"], "nearest_paper_rms", case,
-                        lambda n, x, p: _front(n, x, p, empty=True, extra=_NEAREST_METRICS),
+                        lambda n, x, p: _front(n, x, p, empty=True, extra=_NEAREST_METRICS,
+                                               space=sp[n]),
                         every=False)  # fmt: skip
     for key in ("n_diverged", "n_over_startup_cap"):
         if key in data:

@@ -19,8 +19,10 @@ from .... import control, robots, scenarios
 __all__ = [
     "ATDENTSM_START",
     "CASES",
+    "NOT_SEARCHED",
     "PROPOSED",
     "SPACES",
+    "TIED",
     "Param",
     "build_controller",
     "paper_params",
@@ -45,47 +47,92 @@ class Param:
         The interval's ends.
     log : bool
         Whether the search draws log-uniformly (else uniformly).
+    physical : tuple of 2 bool
+        Whether ``lo`` and ``hi`` stand at (or within 1 % of) the end of the gain's
+        physical domain (0 < α < 1, say, or M̄ < 2 M for the TDE's stability): a
+        front's points there cannot be moved by widening the box.
     """
 
     lo: float
     hi: float
     log: bool = True
+    physical: tuple[bool, bool] = (False, False)
 
 
+_BOTH = (True, True)
+_LO = (True, False)
+# The boxes of issue 24 (a referee's reading): wide enough that fewer than 5 % of a front's
+# points sit on a bound that is not physical; the exponents fill their physical domains
+# (eqs. (9), (11): 0 < β1, α, ζ1 < 1 < β2, ζ2; 0 <= α1 < 1).
 _SURFACE = {
-    "delta1": Param(0.5, 50.0),
-    "delta2": Param(0.5, 50.0),
-    "delta3": Param(0.5, 50.0),
-    "beta1": Param(0.5, 0.95, False),
-    "beta2": Param(1.1, 2.5, False),
-    "alpha": Param(0.5, 0.99, False),
-    "delta4": Param(1.0, 500.0),
-    "delta5": Param(1.0, 500.0),
-    "delta6": Param(1e-3, 10.0),
-    "zeta1": Param(0.3, 0.95, False),
-    "zeta2": Param(1.05, 2.5, False),
-    "alpha1": Param(0.0, 0.9, False),
+    "delta1": Param(0.05, 500.0),
+    "delta2": Param(0.05, 500.0),
+    "delta3": Param(0.05, 500.0),
+    "beta1": Param(0.01, 0.99, False, _BOTH),
+    "beta2": Param(1.01, 4.0, False, _LO),
+    "alpha": Param(0.01, 0.99, False, _BOTH),
+    "delta4": Param(0.1, 5000.0),
+    "delta5": Param(0.1, 5000.0),
+    "delta6": Param(1e-6, 10.0),
+    "zeta1": Param(0.01, 0.99, False, _BOTH),
+    "zeta2": Param(1.01, 4.0, False, _LO),
+    "alpha1": Param(0.0, 0.99, False, _BOTH),
 }
-# ``gamma`` is γ1 = γ2 = γ3 of eq. (34), as in the paper; ``m1..m3`` scale M̄ of ATDENTSM
-# relative to the diagonal of M(q(0)) of the AKB PUMA.
+# ``gamma`` is γ1 = γ2 = γ3 of eq. (34), as in the paper, and ``l_hat0`` one l̂(0) for every
+# joint, as ATDENTSM's one K̂(0) (``k0``); ``m1..m3`` scale M̄ of ATDENTSM relative to the
+# diagonal of M(q(0)) of the AKB PUMA (M̄ < 2 M keeps the TDE stable: m < 2 is physical).
 SPACES: dict[str, dict[str, Param]] = {
-    "AFoFxNTSM": {**_SURFACE, "gamma": Param(1e-4, 10.0), "omega": Param(1e-3, 1.0)},
+    "AFoFxNTSM": {
+        **_SURFACE,
+        "gamma": Param(1e-5, 100.0),
+        "omega": Param(1e-4, 100.0),
+        "l_hat0": Param(1e-4, 1e3),
+    },
     "FoFxNTSM": {
         **_SURFACE,
-        "iota1": Param(1e-4, 10.0),
-        "iota2": Param(1e-4, 10.0),
-        "iota3": Param(1e-4, 10.0),
+        "iota1": Param(1e-7, 100.0),
+        "iota2": Param(1e-7, 100.0),
+        "iota3": Param(1e-7, 100.0),
     },
     "ATDENTSM": {
-        "beta": Param(1.0, 1e3),
-        "rho": Param(1.05, 1.95, False),
-        "gamma": Param(1.0, 1e6),
-        "epsilon": Param(1e-5, 1e-1),
-        "phi": Param(1e-4, 1.0),
-        "m1": Param(0.1, 2.0),
-        "m2": Param(0.1, 2.0),
-        "m3": Param(0.1, 2.0),
+        "beta": Param(0.1, 1e4),
+        "rho": Param(1.01, 1.99, False, _BOTH),
+        "gamma": Param(0.1, 1e7),
+        "epsilon": Param(1e-7, 1.0),
+        "phi": Param(1e-6, 10.0),
+        "m1": Param(0.02, 2.0, True, (False, True)),
+        "m2": Param(0.02, 2.0, True, (False, True)),
+        "m3": Param(0.02, 2.0, True, (False, True)),
+        "k0": Param(1e-3, 1e5),
     },
+}
+
+# How each field of a law's dataclass that is not a key of SPACES is searched: through
+# other keys (TIED: field -> the searched keys that set it), or not at all (NOT_SEARCHED:
+# field -> why it is no gain of the law). tests/experiments/paper/test_fair_space.py checks
+# that every field of each law is in exactly one of SPACES, TIED and NOT_SEARCHED.
+_DISCRETISATION = "the fractional operators' discretisation, not a gain (reproduce's study)"
+_FOSMC_FIXED = {
+    "guard": "a floor on |e| in |e|^(β1-1) of eq. (20), a numerical guard, not a gain",
+    "fractional_method": _DISCRETISATION,
+    "fractional_kind": _DISCRETISATION,
+    "first_sample": _DISCRETISATION,
+    "tol": _DISCRETISATION,
+}
+TIED: dict[str, dict[str, tuple[str, ...]]] = {
+    "AFoFxNTSM": {"gamma1": ("gamma",), "gamma2": ("gamma",), "gamma3": ("gamma",),
+                  "l_hat0": ("l_hat0",)},  # fmt: skip
+    "FoFxNTSM": {},
+    "ATDENTSM": {"mbar": ("m1", "m2", "m3")},
+}
+NOT_SEARCHED: dict[str, dict[str, str]] = {
+    "AFoFxNTSM": {
+        **_FOSMC_FIXED,
+        **{f"iota{j}": "not read by the adaptive law: l̂ of eq. (34) replaces ι"
+           for j in (1, 2, 3)},  # fmt: skip
+    },
+    "FoFxNTSM": dict(_FOSMC_FIXED),
+    "ATDENTSM": {},
 }
 
 
@@ -138,8 +185,8 @@ def build_controller(name: str, params: dict[str, float]) -> control.Controller:
     Returns
     -------
     Controller
-        Validated; ``gamma`` of AFoFxNTSM sets γ1 = γ2 = γ3, ``m1..m3`` of
-        ATDENTSM set M̄ = m ⊙ diag M(q(0)).
+        Validated; ``gamma`` of AFoFxNTSM sets γ1 = γ2 = γ3 and ``l_hat0`` its
+        l̂(0) of every joint, ``m1..m3`` of ATDENTSM set M̄ = m ⊙ diag M(q(0)).
     """
     if name not in SPACES:
         raise ValueError(f"no search space for {name!r}; valid are {', '.join(SPACES)}")
@@ -150,6 +197,8 @@ def build_controller(name: str, params: dict[str, float]) -> control.Controller:
     if name == "AFoFxNTSM" and "gamma" in g:
         gam = g.pop("gamma")
         g |= {"gamma1": gam, "gamma2": gam, "gamma3": gam}
+    if name == "AFoFxNTSM" and "l_hat0" in g:
+        g["l_hat0"] = (g["l_hat0"],) * 3
     if name == "ATDENTSM" and any(k in g for k in ("m1", "m2", "m3")):
         base = start_controller(name)
         d = _diag_m0()
@@ -176,10 +225,12 @@ def paper_params(name: str) -> dict[str, float]:
     for k in SPACES[name]:
         if k == "gamma" and name == "AFoFxNTSM":
             out[k] = c.gamma1
+        elif k == "l_hat0":
+            out[k] = float(c.l_hat0[0])
         elif k in ("m1", "m2", "m3"):
             j = int(k[1]) - 1
             out[k] = float(c.mbar[j] / _diag_m0()[j])
         else:
             out[k] = float(getattr(c, k))
-    # Clip into the box (FoFxNTSM's ι = 0 lies below its log range).
+    # Clip into the box (FoFxNTSM's ι = 0, l̂(0) = 0 and K̂(0) = 0 lie below their log ranges).
     return {k: min(max(v, SPACES[name][k].lo), SPACES[name][k].hi) for k, v in out.items()}

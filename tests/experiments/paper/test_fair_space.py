@@ -1,0 +1,100 @@
+"""The fair search's spaces hold every gain of every law (issue 24), in their physical domains.
+
+Every field of each compared law's dataclass is searched (a key of ``SPACES``,
+or set through one: ``TIED``) or named in ``NOT_SEARCHED`` with the reason it
+is no gain; ATDENTSM's K̂(0) (``k0``) and AFoFxNTSM's l̂(0) are searched. A
+bound marked physical stands at the end of the gain's domain, and the data
+files are checked against the boxes they were searched in.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import json
+from importlib import resources
+
+import pytest
+
+from fosmc import control
+from fosmc.experiments.paper import fair
+from fosmc.experiments.paper.fair import space as fair_space
+from fosmc.experiments.paper.fair.schema import check_fair_data
+
+
+@pytest.mark.parametrize("name", list(fair.SPACES))
+def test_every_field_of_the_law_is_searched_or_said_why_not(name):
+    fields = {f.name for f in dataclasses.fields(control.get(name))}
+    searched = set(fair.SPACES[name]) & fields
+    tied = set(fair_space.TIED[name])
+    skipped = set(fair_space.NOT_SEARCHED[name])
+    assert not skipped & (searched | tied), "a field both searched and not searched"
+    assert searched | tied | skipped == fields, fields - (searched | tied | skipped)
+    # every key of the space sets a field, directly or through TIED
+    through = {k for keys in fair_space.TIED[name].values() for k in keys}
+    assert set(fair.SPACES[name]) <= fields | through
+    for reason in fair_space.NOT_SEARCHED[name].values():
+        assert len(reason) > 20
+
+
+def test_the_initial_gains_are_searched():
+    assert "k0" in fair.SPACES["ATDENTSM"]
+    assert "l_hat0" in fair.SPACES["AFoFxNTSM"]
+    c = fair.build_controller("ATDENTSM", {"k0": 250.0})
+    assert c.k0 == 250.0
+    a = fair.build_controller("AFoFxNTSM", {"l_hat0": 3.0})
+    assert a.l_hat0 == (3.0, 3.0, 3.0)
+
+
+def _domain(name: str, k: str):
+    """(lo, hi) of the gain's physical domain, from the law's RANGES (None where unbounded)."""
+    if k.startswith("m") and name == "ATDENTSM":
+        return 0.0, 2.0  # M̄ < 2 M: the TDE's stability
+    field = {"gamma": "gamma1", "l_hat0": "gamma1"}.get(k, k) if name == "AFoFxNTSM" else k
+    lo, hi, *_ = control.get(name).RANGES.get(field, (0.0, None))
+    return lo, hi
+
+
+@pytest.mark.parametrize("name", list(fair.SPACES))
+def test_a_bound_marked_physical_is_at_the_end_of_the_domain(name):
+    for k, p in fair.SPACES[name].items():
+        lo, hi = _domain(name, k)
+        span = 0.01 * max(1.0, abs(p.hi)) + 1e-12  # within 1 %
+        if p.physical[0]:
+            assert lo is not None and abs(p.lo - lo) <= span, (k, p)
+        if p.physical[1]:
+            assert hi is not None and abs(p.hi - hi) <= span, (k, p)
+        # an exponent in (0, 1) or (1, 2) fills its domain
+        if lo is not None and hi is not None and hi - lo <= 1.0:
+            assert p.physical == (True, True), (k, p)
+
+
+def _raw(case):
+    text = resources.files("fosmc.experiments.paper.fair").joinpath(f"data/fair_case{case}.json")
+    return json.loads(text.read_text(encoding="utf-8"))
+
+
+def test_a_file_is_checked_against_the_boxes_it_was_searched_in():
+    data = _raw(2)
+    name = "FoFxNTSM"
+    box = data["provenance"]["spaces"][name]["alpha"]
+    assert box["lo"] > fair.SPACES[name]["alpha"].lo  # today's box is wider
+    # a value inside today's box but outside the file's own is refused ...
+    bad = copy.deepcopy(data)
+    bad["fronts"][name][0]["params"]["alpha"] = 0.5 * box["lo"]
+    with pytest.raises(ValueError, match=r"fronts\.FoFxNTSM\[0\]\.params\.alpha .*search box"):
+        check_fair_data(bad, 2, "f.json")
+    # ... and one inside the file's box, but outside today's, is read
+    wide = copy.deepcopy(data)
+    wide["provenance"]["spaces"][name]["iota1"]["hi"] = 1e6
+    wide["fronts"][name][0]["params"]["iota1"] = 1e5
+    assert check_fair_data(wide, 2, "f.json") is wide
+    # a box of a gain that is not the law's is refused
+    alien = copy.deepcopy(data)
+    alien["provenance"]["spaces"][name]["kappa"] = {"lo": 0.0, "hi": 1.0, "log": False}
+    with pytest.raises(ValueError, match=r"provenance\.spaces\.FoFxNTSM\.kappa is not a gain"):
+        check_fair_data(alien, 2, "f.json")
+    turned = copy.deepcopy(data)
+    turned["provenance"]["spaces"][name]["alpha"] = {"lo": 0.9, "hi": 0.1}
+    with pytest.raises(ValueError, match=r"provenance\.spaces\.FoFxNTSM\.alpha must be a box"):
+        check_fair_data(turned, 2, "f.json")
