@@ -120,16 +120,19 @@ _FOSMC_FIXED = {
     "tol": _DISCRETISATION,
 }
 TIED: dict[str, dict[str, tuple[str, ...]]] = {
-    "AFoFxNTSM": {"gamma1": ("gamma",), "gamma2": ("gamma",), "gamma3": ("gamma",),
-                  "l_hat0": ("l_hat0",)},  # fmt: skip
+    "AFoFxNTSM": {
+        "gamma1": ("gamma",),
+        "gamma2": ("gamma",),
+        "gamma3": ("gamma",),
+        "l_hat0": ("l_hat0",),
+    },
     "FoFxNTSM": {},
     "ATDENTSM": {"mbar": ("m1", "m2", "m3")},
 }
 NOT_SEARCHED: dict[str, dict[str, str]] = {
     "AFoFxNTSM": {
         **_FOSMC_FIXED,
-        **{f"iota{j}": "not read by the adaptive law: l̂ of eq. (34) replaces ι"
-           for j in (1, 2, 3)},  # fmt: skip
+        **{f"iota{j}": "not read by the adaptive law: l̂ of eq. (34) replaces ι" for j in (1, 2, 3)},
     },
     "FoFxNTSM": dict(_FOSMC_FIXED),
     "ATDENTSM": {},
