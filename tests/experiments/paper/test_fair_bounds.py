@@ -1,0 +1,90 @@
+"""The share of a front's points on a bound of its box (issue 24), on synthetic fronts."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from fosmc.experiments.paper import fair
+from fosmc.experiments.paper.fair.bounds import (
+    BOUND_LIMIT,
+    binding,
+    bound_share,
+    case_bound_shares,
+    format_bound_share,
+)
+from fosmc.experiments.paper.fair.space import Param
+
+
+def _front(values: dict[str, list[float]]) -> list[dict]:
+    n = len(next(iter(values.values())))
+    return [{"params": {k: v[i] for k, v in values.items()}} for i in range(n)]
+
+
+def test_a_share_over_five_percent_on_a_bound_that_is_not_physical_binds():
+    rng = np.random.default_rng(1)
+    inner = list(rng.uniform(0.6, 0.9, 90))
+    # 10 of 100 points at omega's upper end (a log box: 1 % of 3 decades is 0.03 decade)
+    omega = [v * 10 for v in rng.uniform(0.01, 0.1, 90)] + [1.0 * 10**-0.02] * 10
+    pts = _front({"alpha": [0.5] * 10 + inner, "omega": omega})
+    space = {"alpha": Param(0.5, 0.99, False), "omega": Param(1e-3, 1.0)}
+    s = bound_share(pts, space)
+    assert s["alpha"]["lo"] == pytest.approx(0.10) and s["alpha"]["hi"] == 0.0
+    assert s["omega"]["hi"] == pytest.approx(0.10) and s["omega"]["lo"] == 0.0
+    assert binding(s) == ["alpha", "omega"]
+    assert "alpha lo 10 % BINDS" in format_bound_share("X", s)
+
+
+def test_a_physical_bound_is_reported_but_does_not_bind():
+    pts = _front({"alpha": [0.99] * 50 + [0.5] * 50})
+    s = bound_share(pts, {"alpha": Param(0.01, 0.99, False, (True, True))})
+    assert s["alpha"]["hi"] == 0.5 and not s["alpha"]["binds"]
+    assert binding(s) == []
+    assert "alpha hi 50 % (physical)" in format_bound_share("X", s)
+
+
+def test_the_limit_is_a_strict_share_and_the_distance_is_in_search_coordinates():
+    # exactly 5 % does not bind; a point 2 % of the log width from the end is not on it
+    lo_pts = [1e-3] * 5 + [1e-1] * 95
+    s = bound_share(_front({"g": lo_pts}), {"g": Param(1e-3, 10.0)})
+    assert s["g"]["lo"] == BOUND_LIMIT and not s["g"]["binds"]
+    near = 10 ** (-3 + 0.02 * 4)  # 2 % of the 4-decade width above lo
+    s = bound_share(_front({"g": [near] * 100}), {"g": Param(1e-3, 10.0)})
+    assert s["g"]["lo"] == 0.0
+    # ... but it is on it in linear coordinates of a box 10 times wider
+    s = bound_share(_front({"g": [0.1] * 100}), {"g": Param(0.0, 100.0, False)})
+    assert s["g"]["lo"] == 1.0
+
+
+def test_a_file_box_without_physical_flags_reads_as_not_physical():
+    pts = _front({"alpha": [0.5] * 20})
+    s = bound_share(pts, {"alpha": {"lo": 0.5, "hi": 0.99, "log": False}})
+    assert s["alpha"] == {"lo": 1.0, "hi": 0.0, "physical": [False, False], "binds": True}
+
+
+@pytest.mark.parametrize(
+    "space, pts, match",
+    [
+        ({"g": Param(1.0, 1.0)}, [{"params": {"g": 1.0}}], "lo < hi"),
+        ({"g": Param(0.0, 1.0, True)}, [{"params": {"g": 1.0}}], "lo > 0 if log"),
+        ({"g": Param(0.0, math.inf, False)}, [], "finite"),
+        ({"g": Param(0.0, 1.0, False)}, [{"params": {}}], "point 0 lacks the gain 'g'"),
+    ],
+)
+def test_bad_input_is_one_value_error(space, pts, match):
+    with pytest.raises(ValueError, match=match):
+        bound_share(pts, space)
+    with pytest.raises(ValueError, match="rel"):
+        bound_share([], {"g": Param(0.0, 1.0, False)}, rel=0.5)
+
+
+def test_the_shipped_fronts_report_the_bounds_the_audit_found():
+    # Issue 24's audit: AFoFxNTSM's omega at its bound 1.0 in 41 % of its front, FoFxNTSM's
+    # alpha at 0.5 in 81-87 % of its front (Case 2); ATDENTSM's front binds nowhere.
+    s = case_bound_shares(fair.load_fair(2))
+    assert s["AFoFxNTSM"]["omega"]["hi"] == pytest.approx(0.41, abs=0.01)
+    assert 0.8 < s["FoFxNTSM"]["alpha"]["lo"] < 0.9
+    assert "omega" in binding(s["AFoFxNTSM"]) and "alpha" in binding(s["FoFxNTSM"])
+    assert binding(s["ATDENTSM"]) == []
