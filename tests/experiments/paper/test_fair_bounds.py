@@ -27,7 +27,7 @@ def test_a_share_over_five_percent_on_a_bound_that_is_not_physical_binds():
     rng = np.random.default_rng(1)
     inner = list(rng.uniform(0.6, 0.9, 90))
     # 10 of 100 points at omega's upper end (a log box: 1 % of 3 decades is 0.03 decade)
-    omega = [v * 10 for v in rng.uniform(0.01, 0.1, 90)] + [1.0 * 10**-0.02] * 10
+    omega = [v * 10 for v in rng.uniform(0.01, 0.05, 90)] + [1.0 * 10**-0.02] * 10
     pts = _front({"alpha": [0.5] * 10 + inner, "omega": omega})
     space = {"alpha": Param(0.5, 0.99, False), "omega": Param(1e-3, 1.0)}
     s = bound_share(pts, space)
