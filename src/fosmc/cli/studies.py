@@ -110,6 +110,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         return _cmd_tune_fair(args)
     if args.case is not None:
         raise ValueError("--case applies to --fair only; a CONFIG.toml sets [scenario] case")
+    if args.startup_rule is not None:
+        raise ValueError("--startup-rule applies to --fair only")
     if args.config is None:
         raise ValueError("fosmc tune needs a CONFIG.toml, or --fair for the fair search")
     from ..experiments.runs import Executor
@@ -140,7 +142,8 @@ def _cmd_tune_fair(args: argparse.Namespace) -> int:
 
     if args.config is not None:
         raise ValueError("--fair takes no CONFIG.toml: the search is fixed")
-    st = FairSettings() if args.trials is None else FairSettings(trials=args.trials)
+    kw = {} if args.trials is None else {"trials": args.trials}
+    st = FairSettings(startup_rule=args.startup_rule or "physical", **kw)
     out = args.out or "fosmc-tune-fair"
     check_study_folder(Path(out), "fair-search", restart=args.restart)  # before _writable
     _writable(out)
@@ -202,6 +205,10 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                    "no CONFIG")  # fmt: skip
     t.add_argument("--case", type=int, nargs="+", choices=(1, 2),
                    help="with --fair: the paper's cases to search (default 1 2)")  # fmt: skip
+    t.add_argument("--startup-rule", choices=("physical", "impulse"),
+                   help="with --fair: the bound on each trial's start-up peak torque, the "
+                   "PUMA's joint torque limits (physical, the default) or 1.1 times the "
+                   "proposed method's paper gains' start-up peak (impulse)")  # fmt: skip
     t.add_argument("--restart", action="store_true", help="discard the study in --out and "
                    "start over")  # fmt: skip
     t.set_defaults(func=_cmd_tune)

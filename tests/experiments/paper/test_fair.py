@@ -129,7 +129,8 @@ def test_a_tiny_study_is_seeded_and_starts_at_the_paper_gains():
 
 
 def test_the_whole_job_writes_data_that_loads(tmp_path):
-    st = fair.FairSettings(horizon=1.5, trials=2, population=2, t_w=0.5, engine="simulate")
+    st = fair.FairSettings(horizon=1.5, trials=2, population=2, t_w=0.5, engine="simulate",
+                           startup_rule="impulse")  # fmt: skip
     files = fair.tune_fair(tmp_path, st, cases=(2,), quiet=True)
     data = fair.load_fair(2, files[2])
     assert set(data["fronts"]) == set(fair.CASES[2])
@@ -207,7 +208,8 @@ def _fronts(path: Path) -> dict:
 
 
 def test_the_fair_search_on_a_dask_cluster_equals_the_pool_and_one_process(tmp_path):
-    st = fair.FairSettings(horizon=1.0, trials=2, population=2, t_w=0.5, engine="simulate")
+    st = fair.FairSettings(horizon=1.0, trials=2, population=2, t_w=0.5, engine="simulate",
+                           startup_rule="impulse")  # fmt: skip
     one = fair.tune_fair(tmp_path / "one", st, cases=(2,), workers=1, quiet=True)
     pool = fair.tune_fair(tmp_path / "pool", st, cases=(2,), workers=2, quiet=True)
     dask = fair.tune_fair(tmp_path / "dask", st, cases=(2,), workers=2, scheduler="local",
@@ -218,7 +220,8 @@ def test_the_fair_search_on_a_dask_cluster_equals_the_pool_and_one_process(tmp_p
 
 
 def test_an_interrupted_fair_search_resumes_with_the_studies_it_finished(tmp_path, monkeypatch):
-    st = fair.FairSettings(horizon=1.0, trials=2, population=2, t_w=0.5, engine="simulate")
+    st = fair.FairSettings(horizon=1.0, trials=2, population=2, t_w=0.5, engine="simulate",
+                           startup_rule="impulse")  # fmt: skip
     first = fair.tune_fair(tmp_path / "a", st, cases=(2,), quiet=True)
     assert len(list((tmp_path / "a" / "runs").glob("run-*.json"))) == len(fair.CASES[2])
     calls = []
@@ -233,13 +236,13 @@ def test_an_interrupted_fair_search_resumes_with_the_studies_it_finished(tmp_pat
     assert _fronts(first[2]) == _fronts(tmp_path / "a" / "fair_case2.json")
     with pytest.raises(ConfigChangedError, match="different configuration"):
         other = fair.FairSettings(horizon=1.0, trials=3, population=2, t_w=0.5,
-                                  engine="simulate")  # fmt: skip
+                                  engine="simulate", startup_rule="impulse")  # fmt: skip
         fair.tune_fair(tmp_path / "a", other, cases=(2,), quiet=True)
 
 
 def test_a_search_with_no_feasible_trial_says_so(tmp_path):
     st = fair.FairSettings(horizon=1.0, trials=2, population=2, t_w=0.5, startup_cap=1e-3,
-                           engine="simulate")  # fmt: skip
+                           engine="simulate", startup_rule="impulse")  # fmt: skip
     with pytest.warns(UserWarning, match=r"no trial of AFoFxNTSM, ATDENTSM, FoFxNTSM in 4"):
         files = fair.tune_fair(tmp_path, st, cases=(2,), quiet=True)
     data = json.loads(files[2].read_text())

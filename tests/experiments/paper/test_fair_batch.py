@@ -15,7 +15,9 @@ from fosmc.experiments.paper.fair.fronts import _objectives
 from fosmc.experiments.paper.fair.space import SPACES, build_controller, paper_params
 
 NAME, CASE = "AFoFxNTSM", 2
-SIM = {"horizon": 0.3, "t_w": 0.1, "trials": 4, "population": 2}
+# The search as it was before issue 24: the "impulse" start-up rule (the batching is the same
+# for either rule; tests/experiments/paper/test_fair_startup.py checks the "physical" one).
+SIM = {"horizon": 0.3, "t_w": 0.1, "trials": 4, "population": 2, "startup_rule": "impulse"}
 
 
 def sequential(settings):
@@ -38,6 +40,8 @@ def sequential(settings):
             t_w=settings.t_w,
         )
         m["startup_cap"] = cap
+        if m["status"] == "ok":
+            m["startup_violation"] = m["peak_tau_startup"] - cap
         records.append({"trial": trial.number, "params": params, "metrics": m})
         trial.set_constraint(
             "startup_peak", m["peak_tau_startup"] - cap if m["status"] == "ok" else 1e9

@@ -62,7 +62,10 @@ def usable(x: object) -> bool:
 
 
 def feasible(rec: dict) -> bool:
-    """True if the run finished, kept within its start-up cap, and has usable objectives.
+    """True if the run finished, kept within its start-up bound, and has usable objectives.
+
+    The bound is the record's ``startup_violation`` (<= 0, the search's rule), or,
+    in a record without it (a search before issue 24), its ``startup_cap``.
 
     Parameters
     ----------
@@ -81,6 +84,9 @@ def feasible(rec: dict) -> bool:
     values = [m.get(k) for k in metrics.OBJECTIVES] + [m.get("peak_tau_startup", 0.0)]
     if not all(usable(v) and math.isfinite(v) for v in values):
         return False
+    if "startup_violation" in m:  # the rule the search applied (issue 24: "physical")
+        v = m["startup_violation"]
+        return isinstance(v, int | float) and not isinstance(v, bool) and v <= 0.0
     return m.get("peak_tau_startup", 0.0) <= m.get("startup_cap", math.inf)
 
 

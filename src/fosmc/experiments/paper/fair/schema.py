@@ -37,8 +37,10 @@ gain -> ``{lo, hi}``, each gain one of today's ``SPACES[name]``), or today's
 steady RMS, peak torque and chattering, the start-up peak torque and the
 settling time, and every metric is a number >= 0 and finite, but for the
 settling time, which is +inf for a run that never settles (``l_hat_final`` is
-a list of finite numbers, ``startup_cap`` a finite number > 0, ``reason`` a
-string). The metrics of a diverged record are not read as numbers.
+a list of finite numbers, ``peak_tau_startup_joints`` a list of finite numbers
+>= 0, ``startup_violation`` a finite number, <= 0 within the search's start-up
+bound, ``startup_cap`` a finite number > 0, ``reason`` a string). The metrics
+of a diverged record are not read as numbers.
 """
 
 from __future__ import annotations
@@ -208,6 +210,14 @@ def _record(name: str, rec: Any, path: str, *, finished: bool, extra: tuple[str,
         elif k == "l_hat_final":
             if not isinstance(v, list) or not all(_is_number(e) and math.isfinite(e) for e in v):
                 raise _fail(p, "a list of finite numbers", v)
+        elif k == "peak_tau_startup_joints":
+            if not isinstance(v, list) or not all(
+                _is_number(e) and math.isfinite(e) and e >= 0 for e in v
+            ):
+                raise _fail(p, "a list of finite numbers >= 0", v)
+        elif k == "startup_violation":
+            if not (_is_number(v) and math.isfinite(v)):
+                raise _fail(p, "a finite number (<= 0: within the start-up bound)", v)
         elif k == "startup_cap":
             _positive(v, p)
         else:

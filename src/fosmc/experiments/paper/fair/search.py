@@ -8,9 +8,14 @@ every controller of a case gets
   after start-up (max over joints, [T_w, T]) and the steady chattering index
   (mean over joints, [T_w, T]);
 - the same sampler (Optuna's NSGA-II, the same population and seed rule),
-  the same number of trials, and a search box of comparable breadth (two to
-  three decades on every gain, log-uniform, around its published or shipped
-  value, which is enqueued as the first trial);
+  the same number of trials, and a box on every gain of the law (its start
+  value enqueued as the first trial): log-uniform over four to eight decades
+  for a gain, the whole physical domain for an exponent, so that a front does
+  not crowd a bound that is not physical (:mod:`~fosmc.experiments.paper.fair.bounds`
+  reports the share that does);
+- the same bound on the start-up: each joint's start-up peak torque within the
+  PUMA 560's limit (``startup_rule="physical"``), or the earlier rule of 1.1
+  times the proposed method's paper-gain peak (``"impulse"``);
 - the same plant (the AKB PUMA 560), the same case of the paper, horizon,
   step and control period.
 
@@ -21,7 +26,9 @@ doubled budget moved the front.
 
 ``fosmc tune --fair`` runs it and writes one JSON file per case with the
 fronts, the chosen gains and their provenance (command, seed, budget, date);
-the shipped files in ``fosmc/experiments/paper/fair/data/`` are read by
+the shipped files in ``fosmc/experiments/paper/fair/data/`` (the search of
+2026-12-15, in the boxes and under the "impulse" rule of their
+``provenance``) are read by
 ``fosmc reproduce``, which does not search again.
 
 Modules
@@ -32,6 +39,8 @@ Modules
     :class:`FairSettings`, :func:`evaluate` and :func:`run_study` (one study).
 :mod:`fosmc.experiments.paper.fair.fronts`
     Pareto fronts, hypervolume, convergence (:func:`front_shift`), choice on a front.
+:mod:`fosmc.experiments.paper.fair.bounds`
+    The share of a front's points on each bound of its box.
 :mod:`fosmc.experiments.paper.fair.schema`
     The schema of a ``fair_case<k>.json``, checked by :func:`load_fair`.
 This module runs the whole job (:func:`tune_fair`) and reads its data
@@ -133,7 +142,9 @@ def _slim(r: dict) -> dict:
 
 
 def _over_cap(m: dict) -> bool:
-    """Whether a finished run's start-up peak is beyond its cap (not: any other infeasibility)."""
+    """Whether a finished run's start-up peak is beyond its bound (not: any other infeasibility)."""
+    if "startup_violation" in m:
+        return m["startup_violation"] > 0.0
     return m.get("peak_tau_startup", 0.0) > m.get("startup_cap", float("inf"))
 
 
@@ -210,9 +221,9 @@ def _warn_empty_fronts(path: Path, data: dict, st: FairSettings) -> None:
     empty = sorted(name for name, points in data["fronts"].items() if not points)
     if empty:
         msg = (f"{path}: no trial of {', '.join(empty)} in {2 * st.trials} was feasible "
-               "(finished, finite objectives, start-up peak within its cap), so its front is "
-               "empty and fosmc reproduce will refuse this file; search with more trials, or "
-               "a larger startup_cap")  # fmt: skip
+               "(finished, finite objectives, start-up peak within its bound), so its front "
+               "is empty and fosmc reproduce will refuse this file; search with more trials, "
+               f"or another start-up bound (startup_rule={st.startup_rule!r})")  # fmt: skip
         warnings.warn(msg, UserWarning, stacklevel=3)
 
 

@@ -22,12 +22,17 @@ from ...runs.executors import quiet_interrupted_trials
 from .fronts import _objectives
 from .space import PROPOSED, SPACES, build_controller, paper_params
 
-__all__ = ["STARTUP_SLACK", "FairSettings", "evaluate", "evaluate_batch", "run_study",
-           "startup_cap"]  # fmt: skip
+__all__ = ["STARTUP_RULES", "STARTUP_SLACK", "FairSettings", "evaluate", "evaluate_batch",
+           "run_study", "startup_cap", "startup_limits", "startup_violation"]  # fmt: skip
 
-# The start-up torque is no objective (its one-sample impulse at t = 0 is an artifact of the
-# singular RL term), but it is bounded: no gains may use more start-up torque than the
-# proposed method's paper gains do, plus this slack.
+# The start-up torque is no objective, but it is bounded, by one of two rules:
+# - "physical" (issue 24): each joint's start-up peak within the PUMA 560's torque limit
+#   (fosmc.experiments.realism.sources.TORQUE_LIMITS, Armstrong, Khatib & Burdick 1986), a
+#   bound that does not depend on how the first sample of the singular RL term is taken;
+# - "impulse" (the search of 2026-12-15): the start-up peak, max over joints, within
+#   (1 + STARTUP_SLACK) times that of the proposed method's paper gains, whose one-sample
+#   impulse at t = h it is (2406 N m in Case 2; 5452 N m with GL's first sample).
+STARTUP_RULES = ("physical", "impulse")
 STARTUP_SLACK = 0.1
 
 
@@ -50,10 +55,18 @@ class FairSettings:
         Base seed; each (case, controller) study gets ``seed + 100 case + index``.
     tolerance : float
         Relative move of the front's hypervolume (log space) accepted as converged.
+    startup_rule : {"physical", "impulse"}, default "physical"
+        How the start-up peak torque (window [0, t_w)) of every trial is bounded
+        (a constraint of NSGA-II): each joint's within its torque limit
+        (:func:`startup_limits`), or the rule of :func:`startup_cap` (see
+        :data:`STARTUP_RULES`).
     startup_cap : float, optional
-        Bound on the start-up peak torque (window [0, t_w)), N m, for every trial
-        (a constraint of NSGA-II). Default: (1 + :data:`STARTUP_SLACK`) times the
-        start-up peak of the proposed method's ``.paper()`` gains in that case.
+        The ``"impulse"`` rule's bound, N m (max over joints). Default:
+        (1 + :data:`STARTUP_SLACK`) times the start-up peak of the proposed
+        method's ``.paper()`` gains in that case.
+    startup_chattering_cap : float, optional
+        A bound on the start-up chattering (mean over joints, N m/s), a second
+        constraint of every trial; default none.
     engine : {"auto", "lanes", "runs", "simulate"}, default "auto"
         How each generation's trials are simulated: as one batch of
         :func:`fosmc.simulate_batch` with that engine (``"auto"``: the lane
@@ -72,8 +85,16 @@ class FairSettings:
     tolerance: float = 0.05
     startup_cap: float | None = None
     engine: str = "auto"
+    startup_rule: str = "physical"
+    startup_chattering_cap: float | None = None
 
     def __post_init__(self) -> None:
+        if self.startup_rule not in STARTUP_RULES:
+            raise ValueError(f"startup_rule must be one of {STARTUP_RULES}, got "
+                             f"{self.startup_rule!r}")  # fmt: skip
+        if self.startup_cap is not None and self.startup_rule != "impulse":
+            raise ValueError("startup_cap is the bound of startup_rule='impulse'; the "
+                             "'physical' rule takes the torque limits")  # fmt: skip
         if self.engine not in (*ENGINES, "simulate"):
             raise ValueError(f"engine must be one of {(*ENGINES, 'simulate')}, got "
                              f"{self.engine!r}")  # fmt: skip
@@ -90,9 +111,15 @@ class FairSettings:
             v = getattr(self, k)
             if isinstance(v, bool) or not isinstance(v, int) or v < 2:
                 raise ValueError(f"{k} must be an integer >= 2, got {v!r}")
-        cap = self.startup_cap
-        if cap is not None and (isinstance(cap, bool) or not cap > 0 or not math.isfinite(cap)):
-            raise ValueError(f"startup_cap must be a finite number > 0, got {cap!r}")
+        for k in ("startup_cap", "startup_chattering_cap"):
+            cap = getattr(self, k)
+            if cap is not None and (
+                isinstance(cap, bool)
+                or not isinstance(cap, int | float)
+                or not cap > 0
+                or not math.isfinite(cap)
+            ):
+                raise ValueError(f"{k} must be a finite number > 0, got {cap!r}")
         if not self.t_w < self.horizon:
             raise ValueError(f"t_w must be below the horizon {self.horizon:g}, got {self.t_w!r}")
         _check_size(self.trials)
@@ -154,6 +181,7 @@ def evaluate(
         return {"status": "diverged", "reason": str(exc)}
     out: dict[str, Any] = {"status": "ok", **metrics.summary(res, t_w)}
     out["l_hat_final"] = [float(v) for v in res.adaptive[-1]]
+    out["peak_tau_startup_joints"] = [float(v) for v in metrics.peak_torque(res, "startup", t_w)]
     return out
 
 
@@ -204,6 +232,8 @@ def evaluate_batch(
             continue
         m: dict[str, Any] = {"status": "ok", **batch.summary(b)}
         m["l_hat_final"] = [float(v) for v in batch.adaptive[b]]
+        w = metrics.WINDOWS.index("startup")
+        m["peak_tau_startup_joints"] = [float(v) for v in batch.peak_tau[b, w]]
         out.append(m)
     return out
 
@@ -261,7 +291,7 @@ def run_study(
     records: list[dict] = []
     sim = {"horizon": settings.horizon, "dt": settings.dt, "control_dt": settings.control_dt,
            "t_w": settings.t_w}  # fmt: skip
-    cap = startup_cap(case, settings)
+    cap = startup_cap(case, settings) if settings.startup_rule == "impulse" else None
 
     done = 0
     while done < total:
@@ -274,10 +304,18 @@ def run_study(
         scored = evaluate_batch([build_controller(name, p) for p in params], case,
                                 engine=settings.engine, **sim)  # fmt: skip
         for t, p, m in zip(trials, params, scored, strict=True):  # told in the order asked
-            m["startup_cap"] = cap
+            if cap is not None:
+                m["startup_cap"] = cap
+            v = startup_violation(m, settings, cap)
+            if m["status"] == "ok":
+                m["startup_violation"] = v
             records.append({"trial": t.number, "params": p, "metrics": m})
-            excess = m["peak_tau_startup"] - cap if m["status"] == "ok" else 1e9
-            t.set_constraint("startup_peak", excess)
+            # a diverged run is infeasible by far (NaN is refused by Optuna)
+            t.set_constraint("startup_peak", v if math.isfinite(v) else 1e9)
+            if settings.startup_chattering_cap is not None:
+                c = (m["chattering_startup"] - settings.startup_chattering_cap
+                     if m["status"] == "ok" else 1e9)  # fmt: skip
+                t.set_constraint("startup_chattering", c)
             study.tell(t, _objectives(m))
             done += 1
             if progress is not None:
@@ -308,3 +346,53 @@ def startup_cap(case: int, settings: FairSettings) -> float:
     if m["status"] != "ok":
         raise RuntimeError(f"the paper gains of {PROPOSED[case]} diverge on Case {case}")
     return (1.0 + STARTUP_SLACK) * m["peak_tau_startup"]
+
+
+def startup_limits(n_dof: int = 3) -> list[float]:
+    """The torque limits of the ``"physical"`` start-up rule: the PUMA 560's, joints 1-3, N m.
+
+    Parameters
+    ----------
+    n_dof : int, default 3
+        The joints the limits are asked for (the AKB PUMA's 3).
+
+    Returns
+    -------
+    list of float
+        97.6, 186.4, 89.4 N m (:data:`fosmc.experiments.realism.sources.TORQUE_LIMITS`).
+    """
+    from ...realism.sources import TORQUE_LIMITS
+
+    if n_dof != len(TORQUE_LIMITS):
+        raise ValueError(f"the PUMA 560's torque limits are for {len(TORQUE_LIMITS)} joints, "
+                         f"not {n_dof}")  # fmt: skip
+    return [float(v) for v in TORQUE_LIMITS]
+
+
+def startup_violation(m: dict[str, Any], settings: FairSettings, cap: float | None = None) -> float:
+    """How far a trial's start-up peak torque lies beyond its bound, N m (<= 0: feasible).
+
+    Parameters
+    ----------
+    m : dict
+        The trial's metrics (:func:`evaluate`).
+    settings : FairSettings
+        Its ``startup_rule`` says which bound.
+    cap : float, optional
+        The ``"impulse"`` rule's cap (:func:`startup_cap`); required for that rule.
+
+    Returns
+    -------
+    float
+        ``"physical"``: the largest of each joint's start-up peak minus its limit;
+        ``"impulse"``: the start-up peak (max over joints) minus ``cap``; ``inf``
+        for a run that did not finish.
+    """
+    if m.get("status") != "ok":
+        return math.inf
+    if settings.startup_rule == "impulse":
+        if cap is None:
+            raise ValueError("the 'impulse' start-up rule needs its cap")
+        return float(m["peak_tau_startup"]) - float(cap)
+    peaks = m["peak_tau_startup_joints"]
+    return max(float(p) - lim for p, lim in zip(peaks, startup_limits(len(peaks)), strict=True))
