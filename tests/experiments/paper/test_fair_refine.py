@@ -14,6 +14,7 @@ from fosmc.experiments.paper.fair.refine import (
     cma_minimize,
     rank_value,
     refine,
+    refine_case,
 )
 from fosmc.experiments.paper.fair.study import evaluate_batch
 
@@ -89,3 +90,25 @@ def test_a_refinement_starts_at_the_chosen_point_and_only_moves_it_within_the_bu
     assert out["moved"] == pytest.approx(first["rms_steady"] / best["rms_steady"])
     again = refine("ATDENTSM", 2, start, budget, st, runs=12, seed=2)
     assert [r["params"] for r in again["records"]] == [r["params"] for r in out["records"]]
+
+
+def test_refine_case_gives_each_chosen_point_the_same_runs():
+    st = fair.FairSettings(horizon=0.3, t_w=0.1, engine="runs", startup_rule="impulse",
+                           startup_cap=1e6)  # fmt: skip
+    recs = {}
+    for name in ("ATDENTSM", "FoFxNTSM"):
+        p = fair.paper_params(name)
+        m = evaluate_batch([fair.build_controller(name, p)], 2, horizon=0.3, t_w=0.1,
+                           engine="runs")[0]  # fmt: skip
+        recs[name] = {"trial": 0, "params": p, "metrics": {**m, "startup_cap": 1e6}}
+    far = {"peak_tau_steady": 1e9, "chattering_steady": 1e9, "tol": 0.0}
+    data = {"case": 2, "budget": far, "chosen": {**recs, "AFoFxNTSM": None},
+            "fronts": {k: [v] for k, v in recs.items()},
+            "fronts_n": {k: [v] for k, v in recs.items()}}  # fmt: skip
+    lines = []
+    out = refine_case(data, st, runs=5, progress=lines.append)
+    assert set(out) == {"ATDENTSM", "FoFxNTSM"}  # no chosen point, no refinement
+    for name, r in out.items():
+        assert r["runs"] == 5 and r["moved_n_2n"] == 1.0 and r["moved"] >= 1.0
+        assert r["start"]["params"] == pytest.approx(recs[name]["params"], rel=1e-12)
+    assert len(lines) == 2 and "moved" in lines[0]

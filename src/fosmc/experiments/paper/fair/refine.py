@@ -37,7 +37,8 @@ from ...._extras import require
 from .space import SPACES, Param, build_controller
 from .study import FairSettings, evaluate_batch, startup_cap, startup_violation
 
-__all__ = ["INFEASIBLE", "budget_violation", "cma_minimize", "rank_value", "refine"]
+__all__ = ["INFEASIBLE", "budget_violation", "cma_minimize", "rank_value", "refine",
+           "refine_case"]  # fmt: skip
 
 # The value of an infeasible trial: above every log10 RMS a run can have, by its violation.
 INFEASIBLE = 1e3
@@ -263,3 +264,63 @@ def _field(c: Any, name: str, k: str) -> float:
     if k in ("m1", "m2", "m3"):
         return paper_params(name)[k]
     return float(getattr(c, k))
+
+
+def refine_case(
+    data: Mapping[str, Any],
+    settings: FairSettings,
+    *,
+    runs: int = 360,
+    sigma0: float = 0.1,
+    progress: Callable[[str], None] | None = None,
+) -> dict[str, dict[str, Any]]:
+    """:func:`refine` of every controller's chosen point of one case, with the same runs.
+
+    Parameters
+    ----------
+    data : mapping
+        A case's fair-search data (:func:`~fosmc.experiments.paper.fair.load_fair`):
+        its ``chosen`` points, its ``budget`` and its fronts after N and 2 N trials.
+    settings : FairSettings
+        The search's settings (its simulation settings, start-up rule, engine, seed).
+    runs : int, default 360
+        Runs of each controller's refinement.
+    sigma0 : float, default 0.1
+        The initial step, a fraction of each box.
+    progress : callable, optional
+        Called with a line as each controller's refinement ends.
+
+    Returns
+    -------
+    dict
+        Controller -> ``{"start", "best", "moved", "moved_n_2n", "feasible_start",
+        "runs"}`` (``start``/``best``: trial records; ``moved_n_2n``: the factor by
+        which the chosen RMS moved from the N to the 2 N front), for each
+        controller with a chosen point; a controller without one is left out.
+    """
+    from ..search_noise import chosen_movement
+    from .fronts import within_budget
+
+    budget = data["budget"]
+    case = int(data["case"])
+
+    def pick(front):
+        return within_budget(front, budget["peak_tau_steady"], budget["chattering_steady"],
+                             budget["tol"])  # fmt: skip
+
+    out: dict[str, dict[str, Any]] = {}
+    for i, (name, chosen) in enumerate(data["chosen"].items()):
+        if chosen is None:
+            continue
+        r = refine(name, case, chosen["params"], budget, settings, runs=runs, sigma0=sigma0,
+                   seed=settings.seed + 100 * case + i)  # fmt: skip
+        n2n = chosen_movement(data["fronts_n"][name], data["fronts"][name], pick)
+        out[name] = {"start": r["start"], "best": r["best"], "moved": r["moved"],
+                     "moved_n_2n": n2n["movement"], "feasible_start": r["feasible_start"],
+                     "runs": runs}  # fmt: skip
+        if progress is not None:
+            b, s = r["best"]["metrics"], r["start"]["metrics"]
+            progress(f"case {case} {name}: steady RMS {s.get('rms_steady', math.nan):.3g} -> "
+                     f"{b.get('rms_steady', math.nan):.3g} rad (moved {r['moved']:.3g} x; "
+                     f"N -> 2N: {n2n['movement']:.3g} x)")  # fmt: skip
+    return out
