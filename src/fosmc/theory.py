@@ -14,6 +14,14 @@ r"""Fixed-time settling bounds of the paper, eqs. (18), (30), (31), (45), (46).
 
 Assumptions (stated by the paper, not checked here): Assumption 1 holds
 with the bounds used, and Lemma 2 makes the δ6 term non-negative in V̇.
+
+A gap in the steps (15) -> (16) and (27) -> (28): they bound the sums
+Σ|εᵢ|^(β2+1) and Σ|sᵢ|^(ζ2+1) from below by ‖ε‖^(β2+1) and ‖s‖^(ζ2+1). For an
+exponent p = β2 + 1 > 2 that fails when n > 1 (n = 3, εᵢ = 0.5, p = 2.9:
+0.40 against 0.66); the bound that holds is the power-mean inequality
+Σ|xᵢ|^p >= n^(1-p/2) ‖x‖^p (:func:`power_sum_factor`), tight at equal
+components, which puts the factor n^((1-β2)/2) on δ2 and n^((1-ζ2)/2) on δ5.
+:func:`corrected_settling_time_bound` gives the bounds with those factors.
 """
 
 from __future__ import annotations
@@ -22,7 +30,8 @@ from typing import NamedTuple
 
 from .control.fofxntsm import FoFxNTSM
 
-__all__ = ["SettlingBound", "settling_time_bound"]
+__all__ = ["SettlingBound", "corrected_settling_time_bound", "power_sum_factor",
+           "settling_time_bound"]  # fmt: skip
 
 
 class SettlingBound(NamedTuple):
@@ -85,3 +94,52 @@ def settling_time_bound(ctrl: FoFxNTSM, xi_ratio: float = 0.0) -> SettlingBound:
     T3 = 2 / (p1 * (1 - z1)) + 2 / (p2 * (z2 - 1))
     T1_46 = 2 / (2 ** (-(b1 + 1) / 2) * d1 * (1 - b1)) + 2 / (2 ** (-(b2 + 1) / 2) * d2 * (b2 - 1))
     return SettlingBound(T1, T2, T1 + T2, T3, T3 + T1_46, T1_46)
+
+
+def power_sum_factor(n: int, p: float) -> float:
+    """The largest c with Σ|xᵢ|^p >= c ‖x‖^p for every x in Rⁿ: 1 for p <= 2, else n^(1-p/2).
+
+    Parameters
+    ----------
+    n : int
+        The dimension, >= 1.
+    p : float
+        The exponent, > 0.
+
+    Returns
+    -------
+    float
+        The factor (the power-mean inequality; equality at equal components for p > 2,
+        at one non-zero component for p <= 2).
+    """
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise ValueError(f"n must be an integer >= 1, got {n!r}")
+    if not p > 0:
+        raise ValueError(f"p must be > 0, got {p!r}")
+    return 1.0 if p <= 2.0 else float(n) ** (1.0 - p / 2.0)
+
+
+def corrected_settling_time_bound(ctrl: FoFxNTSM, n: int = 3,
+                                  xi_ratio: float = 0.0) -> SettlingBound:  # fmt: skip
+    """:func:`settling_time_bound` with the power-sum factors the steps (16) and (28) need.
+
+    Parameters
+    ----------
+    ctrl : FoFxNTSM
+        As for :func:`settling_time_bound`.
+    n : int, default 3
+        The joints (the dimension of ε and s).
+    xi_ratio : float
+        As for :func:`settling_time_bound`.
+
+    Returns
+    -------
+    SettlingBound
+        The bounds with δ2 replaced by δ2 n^((1-β2)/2) and δ5 by δ5 n^((1-ζ2)/2)
+        (:func:`power_sum_factor` of β2 + 1 and ζ2 + 1); δ1 and δ4 keep theirs,
+        since β1 + 1 and ζ1 + 1 are below 2.
+    """
+    c2 = power_sum_factor(n, ctrl.beta2 + 1.0)
+    c5 = power_sum_factor(n, ctrl.zeta2 + 1.0)
+    return settling_time_bound(ctrl.replace(delta2=ctrl.delta2 * c2, delta5=ctrl.delta5 * c5),
+                               xi_ratio)  # fmt: skip
