@@ -110,8 +110,8 @@ def _cmd_tune(args: argparse.Namespace) -> int:
         return _cmd_tune_fair(args)
     if args.case is not None:
         raise ValueError("--case applies to --fair only; a CONFIG.toml sets [scenario] case")
-    if args.startup_rule is not None:
-        raise ValueError("--startup-rule applies to --fair only")
+    if args.startup_rule is not None or args.refine is not None:
+        raise ValueError("--startup-rule and --refine apply to --fair only")
     if args.config is None:
         raise ValueError("fosmc tune needs a CONFIG.toml, or --fair for the fair search")
     from ..experiments.runs import Executor
@@ -149,9 +149,10 @@ def _cmd_tune_fair(args: argparse.Namespace) -> int:
     _writable(out)
     t0 = time.perf_counter()
     remote = args.scheduler not in (None, "serial", "local")
+    refine = 360 if args.refine is None else args.refine
     files = tune_fair(out, st, cases=tuple(args.case), workers=None if remote else args.workers,
-                      scheduler=args.scheduler, quiet=args.quiet,
-                      restart=args.restart)  # fmt: skip
+                      scheduler=args.scheduler, quiet=args.quiet, restart=args.restart,
+                      refine_runs=refine)  # fmt: skip
     for case, path in files.items():
         print(f"case {case}: wrote {path}")
     print(f"fair search: N = {st.trials} trials per controller and case, run to 2 N, "
@@ -209,6 +210,10 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
                    help="with --fair: the bound on each trial's start-up peak torque, the "
                    "PUMA's joint torque limits (physical, the default) or 1.1 times the "
                    "proposed method's paper gains' start-up peak (impulse)")  # fmt: skip
+    t.add_argument("--refine", type=int, metavar="RUNS",
+                   help="with --fair: the runs of the local refinement (CMA-ES) of every "
+                   "chosen point after the search, the same for every controller (default "
+                   "360; 0: none)")  # fmt: skip
     t.add_argument("--restart", action="store_true", help="discard the study in --out and "
                    "start over")  # fmt: skip
     t.set_defaults(func=_cmd_tune)

@@ -112,3 +112,29 @@ def test_refine_case_gives_each_chosen_point_the_same_runs():
         assert r["runs"] == 5 and r["moved_n_2n"] == 1.0 and r["moved"] >= 1.0
         assert r["start"]["params"] == pytest.approx(recs[name]["params"], rel=1e-12)
     assert len(lines) == 2 and "moved" in lines[0]
+
+
+def test_tune_fair_refines_every_chosen_point_and_the_file_loads(tmp_path):
+    import copy
+    import json
+
+    from fosmc.experiments.paper.fair.schema import check_fair_data
+
+    st = fair.FairSettings(horizon=1.0, trials=2, population=2, t_w=0.5, engine="runs",
+                           startup_rule="impulse")  # fmt: skip
+    files = fair.tune_fair(tmp_path, st, cases=(2,), quiet=True, refine_runs=3)
+    data = fair.load_fair(2, files[2])
+    chosen = {n for n, c in data["chosen"].items() if c is not None}
+    assert "AFoFxNTSM" in chosen and set(data["refined"]) == chosen  # its paper trial: in budget
+    for name in chosen:
+        r = data["refined"][name]
+        assert r["runs"] == 3 and r["moved"] >= 1.0
+        assert r["start"]["params"] == pytest.approx(data["chosen"][name]["params"], rel=1e-12)
+    raw = json.loads(files[2].read_text())
+    if chosen:
+        bad = copy.deepcopy(raw)
+        bad["refined"][sorted(chosen)[0]]["moved"] = 0.5
+        with pytest.raises(ValueError, match=r"refined\..*\.moved must be a factor >= 1"):
+            check_fair_data(bad, 2, "f.json")
+    with pytest.raises(ValueError, match="refine_runs"):
+        fair.tune_fair(tmp_path / "x", st, cases=(2,), quiet=True, refine_runs=1)

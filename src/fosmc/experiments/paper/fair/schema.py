@@ -24,7 +24,9 @@ is a JSON object with
 - ``provenance``: ``command`` and ``date`` (strings), ``settings`` with
   ``seed`` (an integer), ``horizon`` and ``tolerance`` (finite numbers > 0),
   and ``budget_trials`` with ``N`` and ``2N`` (integers >= 1);
-- optionally ``nearest_paper_rms`` (controller -> a list of finished records),
+- optionally ``refined`` (controller -> its local refinement: ``start`` and
+  ``best`` records in today's boxes, ``moved`` and ``moved_n_2n`` factors >= 1,
+  ``runs`` an integer >= 2), ``nearest_paper_rms`` (controller -> a list of finished records),
   ``n_diverged`` and ``n_over_startup_cap`` (controller -> an integer >= 0)
   and ``startup_cap`` (a finite number > 0, or null).
 
@@ -215,9 +217,9 @@ def _record(name: str, rec: Any, path: str, *, finished: bool, extra: tuple[str,
                 _is_number(e) and math.isfinite(e) and e >= 0 for e in v
             ):
                 raise _fail(p, "a list of finite numbers >= 0", v)
-        elif k == "startup_violation":
+        elif k in ("startup_violation", "budget_violation"):
             if not (_is_number(v) and math.isfinite(v)):
-                raise _fail(p, "a finite number (<= 0: within the start-up bound)", v)
+                raise _fail(p, "a finite number (<= 0: within the bound)", v)
         elif k == "startup_cap":
             _positive(v, p)
         else:
@@ -233,6 +235,18 @@ def _front(name: str, x: Any, path: str, *, empty: bool, extra: tuple[str, ...] 
                              "claim cannot be judged on an empty front")  # fmt: skip
     for i, rec in enumerate(x):
         _record(name, rec, f"{path}[{i}]", finished=True, extra=extra, space=space)
+
+
+def _refined(name: str, x: Any, path: str, space: dict[str, tuple[float, float]]) -> None:
+    """A controller's local refinement: its start and best records, its movements, its runs."""
+    _object(x, path, ("start", "best", "moved", "moved_n_2n", "runs"))
+    _record(name, x["start"], f"{path}.start", finished=False, space=None)
+    _record(name, x["best"], f"{path}.best", finished=False, space=None)
+    for k in ("moved", "moved_n_2n"):
+        v = x[k]
+        if not (_is_number(v) and not math.isnan(v) and v >= 1.0):
+            raise _fail(f"{path}.{k}", "a factor >= 1 (inf: nothing chosen in one search)", v)
+    _integer(x["runs"], f"{path}.runs", 2)
 
 
 def _check(data: Any, case: int) -> None:
@@ -287,6 +301,9 @@ def _check(data: Any, case: int) -> None:
                         lambda n, x, p: _front(n, x, p, empty=True, extra=_NEAREST_METRICS,
                                                space=sp[n]),
                         every=False)  # fmt: skip
+    if "refined" in data:
+        _per_controller(data["refined"], "refined", case,
+                        lambda n, x, p: _refined(n, x, p, sp[n]), every=False)  # fmt: skip
     for key in ("n_diverged", "n_over_startup_cap"):
         if key in data:
             _per_controller(data[key], key, case, lambda n, x, p: _integer(x, p, 0), every=False)

@@ -216,6 +216,10 @@ def summarize_case(
     return out
 
 
+def _say(line: str) -> None:
+    print("  " + line, flush=True)
+
+
 def _warn_empty_fronts(path: Path, data: dict, st: FairSettings) -> None:
     """Say which controllers of a written case have an empty front (no feasible trial)."""
     empty = sorted(name for name, points in data["fronts"].items() if not points)
@@ -236,6 +240,7 @@ def tune_fair(
     scheduler: str | None = None,
     quiet: bool = False,
     restart: bool = False,
+    refine_runs: int = 0,
 ) -> dict[int, Path]:
     """Run every study of the fair search and write ``fair_case<k>.json`` into ``out``.
 
@@ -264,6 +269,12 @@ def tune_fair(
         No progress lines.
     restart : bool
         Discard the studies already in ``out`` (of whatever settings) and start over.
+    refine_runs : int, default 0
+        After the studies, refine every chosen point of each case with this many
+        runs (:func:`~fosmc.experiments.paper.fair.refine.refine_case`, the same for
+        every controller; 0: no refinement), written as the case's ``refined``.
+        The refinement runs in this process (on every core through the batch
+        engine's threads) and, if interrupted, runs again in full.
 
     Returns
     -------
@@ -271,6 +282,12 @@ def tune_fair(
         Case -> the written file.
     """
     st = FairSettings() if settings is None else settings
+    if (
+        isinstance(refine_runs, bool)
+        or not isinstance(refine_runs, int)
+        or (refine_runs != 0 and refine_runs < 2)
+    ):
+        raise ValueError(f"refine_runs must be 0 or an integer >= 2, got {refine_runs!r}")
     executor = Executor(scheduler, workers, batch_size=1)
     for c in cases:
         if c not in CASES:
@@ -298,6 +315,11 @@ def tune_fair(
     for c in cases:
         studies = {name: recs for name, cc, recs, _ in results if cc == c}
         data = summarize_case(c, studies, st)
+        if refine_runs:
+            from .refine import refine_case
+
+            data["refined"] = refine_case(data, st, runs=refine_runs,
+                                          progress=None if quiet else _say)  # fmt: skip
         data["provenance"] = {
             "command": "fosmc " + " ".join(sys.argv[1:])
             if sys.argv[0].endswith("fosmc")
