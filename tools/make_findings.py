@@ -316,7 +316,7 @@ def commentary(data: dict, metrics: dict[str, dict]) -> str:
         "every ε(0): the slow settling belongs to the paper's surface, not to the simulator. The "
         "step (15) → (16) of the proof drops −δ3 εᵀ D^(α−1) ε, which is not sign-definite: the "
         "fractional integral remembers the past error, so ε = 0 is not invariant for (12) and "
-        "V1 = ½ εᵀε cannot be a Lyapunov function."
+        "V1 = ½ εᵀε cannot be a Lyapunov function." + _proof_gap(e["proof_gap"], e["Ts1"])
     )
     # -- torque
     paper_peak = m("case2/AFoFxNTSM", "peak_tau_startup")
@@ -330,6 +330,22 @@ def commentary(data: dict, metrics: dict[str, dict]) -> str:
         "need."
     )
     return "\n".join(f"- {b}\n" for b in out)
+
+
+def _proof_gap(gap: dict, ts1: float) -> str:
+    """The second gap of the proof, from the numbers of the run's fixed-time verdict."""
+    expect(gap["sum"] < gap["norm"] and abs(gap["sum"] - gap["factor_delta2"] * gap["norm"])
+           <= 1e-12 * gap["norm"], "the power-sum step fails at equal components, and the "
+           "power-mean factor restores it exactly there")  # fmt: skip
+    return (
+        f" The same steps, (15) → (16) and (27) → (28), also bound Σ|εᵢ|^(β2+1) from below by "
+        f"‖ε‖^(β2+1) (and Σ|sᵢ|^(ζ2+1) by ‖s‖^(ζ2+1)), which fails for n = {gap['n']} "
+        f"joints: at εᵢ = 0.5, Σ|εᵢ|^(β2+1) = {g(gap['sum'], 2)} against ‖ε‖^(β2+1) = "
+        f"{g(gap['norm'], 2)}. The power-mean inequality restores the step with a factor "
+        f"n^((1−β2)/2) = {g(gap['factor_delta2'], 2)} on δ2 (and n^((1−ζ2)/2) = "
+        f"{g(gap['factor_delta5'], 2)} on δ5), which lengthens the bound Ts1 from "
+        f"{g(ts1, 3)} s to {g(gap['Ts1'], 3)} s (`fosmc.theory.corrected_settling_time_bound`)."
+    )
 
 
 def fair_search(data: dict) -> str:

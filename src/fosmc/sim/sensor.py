@@ -51,10 +51,11 @@ class Sensor:
 
     Examples
     --------
-    A 2π/(1000 × 4 × 62.6) rad encoder on every joint, velocity from a 200 Hz
-    filtered difference::
+    An encoder of 1000 counts per motor turn (already after quadrature, as the
+    PUMA's are counted) through a 62.6:1 gear, 2π/(1000 × 62.6) rad at the joint,
+    on every joint, velocity from a 200 Hz filtered difference::
 
-        Sensor(resolution=2 * np.pi / 250_400, velocity="difference", cutoff=200.0)
+        Sensor(resolution=2 * np.pi / 62_600, velocity="difference", cutoff=200.0)
     """
 
     resolution: float | tuple = 0.0

@@ -10,9 +10,11 @@ import math
 
 import numpy as np
 
+from ... import theory
 from . import verdicts as vd
 
-__all__ = ["alpha_verdict", "drift_verdict", "error_fixed_time_verdict", "reaching_verdict"]
+__all__ = ["alpha_verdict", "drift_verdict", "error_fixed_time_verdict", "proof_gap",
+           "reaching_verdict"]  # fmt: skip
 
 DRIFT = 0.05  # growth of l̂ over the second half, relative to its final value
 REACH = 1e-2  # rad: "reaches the trajectory" = max |ε| over the second half below this
@@ -175,7 +177,39 @@ def _error_rule(ts: list[float], ts1: float) -> tuple[str, str]:
     return (vd.REPRODUCED if ok else vd.NOT), text
 
 
-def error_fixed_time_verdict(sweeps: dict[str, list[dict]], ideal: list, bounds) -> vd.Verdict:
+def proof_gap(ctrl, n: int = 3) -> dict:
+    """The power-sum step of (15) -> (16) and (27) -> (28), measured for ``ctrl``'s exponents.
+
+    Parameters
+    ----------
+    ctrl : FoFxNTSM
+        Reads β2 and ζ2 (and the gains of the bounds).
+    n : int, default 3
+        The joints.
+
+    Returns
+    -------
+    dict
+        ``sum`` and ``norm``: Σ|εᵢ|^(β2+1) and ‖ε‖^(β2+1) at εᵢ = 0.5 (the step takes
+        the second as a lower bound of the first); ``factor_delta2`` and
+        ``factor_delta5``: n^((1-β2)/2) and n^((1-ζ2)/2)
+        (:func:`fosmc.theory.power_sum_factor`); ``Ts1``: Ts1 with them
+        (:func:`fosmc.theory.corrected_settling_time_bound`).
+    """
+    p = ctrl.beta2 + 1.0
+    eps = np.full(n, 0.5)
+    return {
+        "n": n,
+        "sum": float(np.sum(np.abs(eps) ** p)),
+        "norm": float(np.linalg.norm(eps) ** p),
+        "factor_delta2": theory.power_sum_factor(n, p),
+        "factor_delta5": theory.power_sum_factor(n, ctrl.zeta2 + 1.0),
+        "Ts1": theory.corrected_settling_time_bound(ctrl, n).Ts1,
+    }
+
+
+def error_fixed_time_verdict(sweeps: dict[str, list[dict]], ideal: list, bounds,
+                             gap: dict | None = None) -> vd.Verdict:  # fmt: skip
     """Theorem 1, sliding phase: ε settles before Ts1 whatever ε(0); the ideal motion beside it.
 
     Parameters
@@ -186,6 +220,9 @@ def error_fixed_time_verdict(sweeps: dict[str, list[dict]], ideal: list, bounds)
         :func:`fosmc.ideal_sliding.fixed_time_study` at the same magnitudes.
     bounds : SettlingBound
         The bounds of FoFxNTSM.paper().
+    gap : dict, optional
+        :func:`proof_gap` of FoFxNTSM.paper(): said in the measured text and kept
+        in the values as ``proof_gap``.
 
     Returns
     -------
@@ -204,7 +241,7 @@ def error_fixed_time_verdict(sweeps: dict[str, list[dict]], ideal: list, bounds)
         f"{text}. With δ3 = 0 the ideal motion settles in {abl} s (T1 = {ideal[0].T1:.3g} s): "
         "the fractional memory term of surface (9) is what makes the settling time grow with "
         "ε(0); the step (15) -> (16) of the proof drops -δ3 εᵀ D^(α-1) ε, which is not "
-        "sign-definite (fosmc.ideal_sliding)",
+        "sign-definite (fosmc.ideal_sliding)" + ("" if gap is None else _gap_text(gap)),
         verdict,
         values={
             "t_e": [r["t_e"] for r in rows],
@@ -212,6 +249,7 @@ def error_fixed_time_verdict(sweeps: dict[str, list[dict]], ideal: list, bounds)
             "ideal_delta3_0": [r.t_ablation for r in ideal],
             "T1": ideal[0].T1,
             "Ts1": bounds.Ts1,
+            **({} if gap is None else {"proof_gap": gap}),
         },
     )
     for label in labels[1:]:
@@ -226,6 +264,14 @@ def error_fixed_time_verdict(sweeps: dict[str, list[dict]], ideal: list, bounds)
         }
     )
     return v
+
+
+def _gap_text(gap: dict) -> str:
+    return (f"; it also bounds Σ|εᵢ|^(β2+1) below by ‖ε‖^(β2+1), which fails for n = "
+            f"{gap['n']} (at εᵢ = 0.5: {gap['sum']:.2g} against {gap['norm']:.2g}): the "
+            f"power-mean inequality puts n^((1-β2)/2) = {gap['factor_delta2']:.2g} on δ2, "
+            f"and (27) -> (28) n^((1-ζ2)/2) = {gap['factor_delta5']:.2g} on δ5, so that "
+            f"Ts1 = {gap['Ts1']:.3g} s (fosmc.theory.corrected_settling_time_bound)")  # fmt: skip
 
 
 def finite_or_none(x: float) -> float | None:

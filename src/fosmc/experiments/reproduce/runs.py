@@ -71,15 +71,24 @@ class Runs(NamedTuple):
 
 
 # --- the runs ------------------------------------------------------------------------------
-def _sweep(st: ReproduceSettings, tick, ctrl: control.FoFxNTSM, step: float) -> list[dict]:
-    """FoFxNTSM on the nominal plant from ε(0) = -m (1, 1, 1), for each magnitude m."""
+# The fixed-time claim holds "whatever ε(0)": besides ε(0) = -m (1, 1, 1), one direction with
+# unequal components of both signs (issue 24: a third setting of the fixed-time check).
+OTHER_DIRECTION = (1.0, -0.5, 0.25)
+
+
+def _sweep(st: ReproduceSettings, tick, ctrl: control.FoFxNTSM, step: float,
+           direction: tuple[float, ...] = (1.0, 1.0, 1.0)) -> list[dict]:  # fmt: skip
+    """FoFxNTSM on the nominal plant from ε(0) = -m ``direction``, for each magnitude m."""
     robot = robots.Puma560()
     base = scenarios.paper_case(1, st.sweep_horizon)
     qd0 = base.reference_at([0.0])[0][0]
+    d = np.asarray(direction, dtype=float)
     rows = []
     for m in st.sweep_magnitudes:
         tick(f"fixed-time m={m:g}")
-        sc = base.replace(q0=qd0 - m, name=f"nominal, |e0| = {m:g} rad per joint")
+        name = (f"nominal, |e0| = {m:g} rad per joint" if np.all(d == 1.0)
+                else f"nominal, e0 = -{m:g} ({', '.join(f'{v:g}' for v in d)}) rad")  # fmt: skip
+        sc = base.replace(q0=qd0 - m * d, name=name)
         res = simulate(robot, ctrl, sc, dt=step, control_dt=step, bounds=Bounds(q=1e3, tau=1e12))
         ns = np.linalg.norm(res.s, axis=1)
         ne = np.linalg.norm(res.error, axis=1)
@@ -164,9 +173,9 @@ def _task(kind: str, st: ReproduceSettings, unique: dict, alias: dict, arg: obje
         keep = tuple(alias[k] for k in FIG_KEYS if k in alias)
         return kind, arg, run_summaries(unique, st.base(), dt=st.dt, t_w=st.t_w, keep=keep)
     if kind == "sweep":  # the fixed-time check, or one of its variants
-        first, step = arg
+        first, step, direction = arg
         fofx = control.FoFxNTSM.paper().replace(first_sample=first)
-        return kind, arg, _sweep(st, _quiet, fofx, step)
+        return kind, arg, _sweep(st, _quiet, fofx, step, direction)
     if kind == "ideal":  # the ideal sliding motion of eq. (12)
         return kind, arg, ideal_sliding.fixed_time_study(
             st.sweep_magnitudes, horizon=max(10.0, st.sweep_horizon),
@@ -212,9 +221,13 @@ def run_all(st: ReproduceSettings, tick: Callable[[str], None]) -> Runs:
     runs, chosen, names = _run_set(data)
     unique, alias = _dedupe(runs)
     fofx = control.FoFxNTSM.paper()
-    sweeps_spec = {f"base: step {st.sweep_dt:g} s": (fofx.first_sample, st.sweep_dt),
-                   "first sample: mean over [0, h]": ("mean", st.sweep_dt),
-                   f"step {2 * st.sweep_dt:g} s": (fofx.first_sample, 2 * st.sweep_dt)}  # fmt: skip
+    ones = (1.0, 1.0, 1.0)
+    other = ", ".join(f"{v:g}" for v in OTHER_DIRECTION)
+    sweeps_spec = {f"base: step {st.sweep_dt:g} s": (fofx.first_sample, st.sweep_dt, ones),
+                   "first sample: mean over [0, h]": ("mean", st.sweep_dt, ones),
+                   f"step {2 * st.sweep_dt:g} s": (fofx.first_sample, 2 * st.sweep_dt, ones),
+                   f"ε(0) = -m ({other})": (fofx.first_sample, st.sweep_dt,
+                                            OTHER_DIRECTION)}  # fmt: skip
     plan = [("base", None)] + [("toggle", t) for t in toggles(st.base())]
     plan += [("sweep", v) for v in sweeps_spec.values()] + [("ideal", None), ("readings", None)]
     results: dict[tuple, object] = {}

@@ -103,7 +103,8 @@ def _reproduce_into(out: Path, st: ReproduceSettings, tick: Callable[[str], None
     alpha_names = {0.1: "alpha=0.1", 0.5: "alpha=0.5", 0.9: "case2/AFoFxNTSM"}
     verdicts.append(claims_single.alpha_verdict(base_sums, rerun, alpha_names))
     verdicts.append(claims_single.reaching_verdict(sweeps, bounds))
-    verdicts.append(claims_single.error_fixed_time_verdict(sweeps, list(ideal), bounds))
+    gap = claims_single.proof_gap(control.FoFxNTSM.paper())
+    verdicts.append(claims_single.error_fixed_time_verdict(sweeps, list(ideal), bounds, gap))
     if st.is_quick:
         for v in verdicts:
             v.verdict = f"{v.verdict} (quick run)"
