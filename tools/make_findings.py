@@ -332,6 +332,33 @@ def commentary(data: dict, metrics: dict[str, dict]) -> str:
     return "\n".join(f"- {b}\n" for b in out)
 
 
+def changes(data: dict) -> str:
+    """What this version of the page changed from the one before (2026-12-21), and why."""
+    V = {v["key"]: v for v in data["verdicts"]}
+    n = len(V["fixed_time_reaching"]["robustness"])
+    expect(n == 3 and "proof_gap" in V["fixed_time_error"]["values"],
+           "the fixed-time check has its third setting and the second gap")  # fmt: skip
+    return (
+        '- **A third setting for fixed-time reaching** (issue 24): the claim holds "whatever '
+        'ε(0)", and every earlier run started from equal components; the check now also '
+        "starts from ε(0) = −m (1, −0.5, 0.25), so reaching is judged under "
+        f"{n} settings beside the base one, like the other claims.\n"
+        "- **A second gap in the proof** (issue 24): the power-sum step of (15) → (16) and "
+        "(27) → (28), with the bound that holds; see "
+        "[the fixed-time finding](#what-the-numbers-say).\n"
+        "- **Another machine.** The run was made on another CPU (the platform fingerprint in "
+        "the first line); the closed loops that chatter round differently there, so a few "
+        "chattering and torque numbers moved in their printed digits. No verdict changed.\n"
+        "- Not yet changed: the fair search's fronts, and the verdicts read from them, are "
+        "those of 2026-12-15. A referee's reading (issue 24) found that they rest on boxes "
+        "that bind, an unsearched gain (ATDENTSM's K̂(0)), a start-up cap set by a "
+        "discretisation and fronts not converged where they are read; the search with every "
+        "gain, wider boxes, the PUMA's torque limits as the start-up bound and a local "
+        "refinement is built (`fosmc tune --fair`), and its fronts replace these in the next "
+        "version of this page.\n"
+    )
+
+
 def _proof_gap(gap: dict, ts1: float) -> str:
     """The second gap of the proof, from the numbers of the run's fixed-time verdict."""
     expect(gap["sum"] < gap["norm"] and abs(gap["sum"] - gap["factor_delta2"] * gap["norm"])
@@ -445,6 +472,9 @@ generated from the run's output folder by `tools/make_findings.py` (see
 claims on a real PUMA 560's drive, with torque limits, encoders, noise and
 delay, are on [the next page](realism.md).
 
+## What changed since the last version
+
+{changes(data)}
 ## How a claim is judged
 
 {judged(data)}
@@ -531,7 +561,7 @@ run, at 20 and 50 Hz filtering, with noise, and at 200 Hz control (its TDE
 differentiates the differenced velocity once more); at a 200 Hz filter the
 convergence choice survives and the RMS choice does not; its chatter-tuned
 gains survive the encoders (1.3e-4 rad) but not ten times the noise. AFoFxNTSM
-and FoFxNTSM never diverge and keep 1e-4 to 3e-3 rad in all of these. So the
+and FoFxNTSM never diverge and keep {encoder_range} in all of these. So the
 paper's RMS claim, which fails on the ideal arm (1.05e-7 rad for ATDENTSM
 against 9.2e-5 for AFoFxNTSM), holds under encoders, but by its rival's
 divergence.
@@ -548,10 +578,9 @@ gains it does not (1.43e-3 rad).
 the RMS-tuned AFoFxNTSM loses the reference (0.15 rad steady RMS), while its
 paper gains keep 4.9e-4 rad.
 
-(4) **The adaptation (34) does not help** (AFoFxNTSM equals FoFxNTSM with
-fixed, tuned bounds within 10 % under every condition but the blended start),
-and its estimates drift under the noisy and combined conditions (l̂ grows 41 %
-over the second half on the realistic arm).
+(4) **The adaptation (34) does not help** ({adaptation}), and its estimates
+drift under the noisy and combined conditions (l̂ grows 41 % over the second
+half on the realistic arm). {model_free}
 
 (5) **The blended start removes the impulse, at a price for ATDENTSM:**
 starting the reference at the measured q(0) and blending it into q_d over
@@ -569,6 +598,43 @@ No claim holds under every condition. Before using AFoFxNTSM on hardware, plan
 for a velocity observer or a boundary layer, retune at the real torque limits,
 and expect 1e-3 rad, not 1e-7.
 """
+
+# The encoder conditions of conclusion (1): encoders, their filters, noise, 200 Hz control.
+ENCODER_CONDITIONS = ("encoder", "encoder_f20", "encoder_f200", "noise", "noise_x10", "rate_200")
+
+
+def realism_conclusions(meta: dict) -> str:
+    """REALISM_CONCLUSIONS with the parts counted from the study's cells and verdicts."""
+    cells = meta["cells"]
+    fam = [(c, k, cell) for c in ENCODER_CONDITIONS for k, cell in cells[c].items()
+           if k.split("/")[1] in ("AFoFxNTSM", "FoFxNTSM")]  # fmt: skip
+    expect(all(cell["status"] == "ok" and cell["n_diverged"] == 0 for _, _, cell in fam),
+           "AFoFxNTSM and FoFxNTSM never diverge under the encoder conditions")  # fmt: skip
+    med = [cell["metrics"]["rms_steady"]["median"] for _, _, cell in fam]
+    encoder_range = (f"{g(min(med), 3)} to {g(max(med), 3)} rad (the median steady RMS of each "
+                     "of their entries)")  # fmt: skip
+    adapt = next(v for v in meta["verdicts"] if v["key"] == "adaptation_case2")
+    per = adapt["per_condition"].values()
+    n = len(per)
+    b_better = sum("FoFxNTSM is better" in r["why"] for r in per)
+    a_better = sum(r["verdict"] == "holds" for r in per)
+    paper_equal = sum("equal within" in r["paper_why"] for r in per)
+    expect(b_better + a_better <= n and paper_equal <= n, "the adaptation counts")
+    adaptation = (f"at the paper's gains AFoFxNTSM equals FoFxNTSM within 10 % in {paper_equal} "
+                  f"of {n} conditions; with the gains tuned for the claim, FoFxNTSM with fixed "
+                  f"bounds tracks better in {b_better} of {n}, AFoFxNTSM in {a_better}, and the "
+                  f"two are equal within 10 % in the other {n - b_better - a_better}")  # fmt: skip
+    ideal = cells["ideal"]
+    same = [k for k, c in cells["model_20"].items() if k.split("/")[1] == "ATDENTSM"
+            and c["metrics"]["rms_steady"] == ideal[k]["metrics"]["rms_steady"]]  # fmt: skip
+    expect(len(same) > 0, "ATDENTSM's model-error rows equal its ideal ones")
+    model_free = ("ATDENTSM reads no model but its constant M̄, so the model error leaves it "
+                  "unchanged by construction: its rows there equal its ideal-arm rows to "
+                  f"the bit ({len(same)} of its entries), which is no evidence of "
+                  "robustness.")  # fmt: skip
+    return REALISM_CONCLUSIONS.format(encoder_range=encoder_range, adaptation=adaptation,
+                                      model_free=model_free)  # fmt: skip
+
 
 # Numbers of the prose that the report does not hold: the study's run time, its date, and the
 # start-up peaks measured by tests/experiments/realism/test_conditions.py.
@@ -610,6 +676,8 @@ def realism_page(rz: Path, docs: Path) -> str:
     figs = copy_figures(rz, sorted(p.name for p in rz.glob("*.png")), docs)
     realistic = next(b for b in sections(blocks)[f"{label}: every controller"] if b[0] == "table")
     realistic = render_markdown([tuple(realistic)])
+    # the template's own numbers must be in the report; those it is filled with are counted
+    # from realism.json by realism_conclusions
     missing = unfound_numbers(REALISM_INTRO + REALISM_CONCLUSIONS, render(blocks, set()))
     if missing:
         print("make_findings: numbers of the realism commentary not found in the new report "
@@ -641,7 +709,7 @@ both cases, so the paper-gain rows of the two cases coincide):
 
 ## What a practitioner should conclude
 
-{REALISM_CONCLUSIONS}
+{realism_conclusions(meta)}
 ## How much of this is rounding
 
 These closed loops chatter, and chattering loops amplify the last bits of the
