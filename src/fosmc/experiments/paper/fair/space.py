@@ -64,15 +64,19 @@ _LO = (True, False)
 # The boxes of issue 24 (a referee's reading): wide enough that fewer than 5 % of a front's
 # points sit on a bound that is not physical; the exponents fill their physical domains
 # (eqs. (9), (11): 0 < β1, α, ζ1 < 1 < β2, ζ2; 0 <= α1 < 1).
+# The first search in these boxes (2026-12-24, the "physical" start-up rule) crowded the lower
+# ends of δ2 (84-86 % of the fronts), δ3 (12-33 %) and δ5 (39 %) at 0.05 and 0.1, and of K̂(0)
+# (40 %) at 1e-3: the gains go 3 decades lower; the lower end of an initial estimate's log box
+# stands for 0, the end of its domain (K̂(0), l̂(0) >= 0), and is marked physical.
 _SURFACE = {
-    "delta1": Param(0.05, 500.0),
-    "delta2": Param(0.05, 500.0),
-    "delta3": Param(0.05, 500.0),
+    "delta1": Param(1e-4, 500.0),
+    "delta2": Param(1e-4, 500.0),
+    "delta3": Param(1e-4, 500.0),
     "beta1": Param(0.01, 0.99, False, _BOTH),
     "beta2": Param(1.01, 4.0, False, _LO),
     "alpha": Param(0.01, 0.99, False, _BOTH),
-    "delta4": Param(0.1, 5000.0),
-    "delta5": Param(0.1, 5000.0),
+    "delta4": Param(1e-4, 5000.0),
+    "delta5": Param(1e-4, 5000.0),
     "delta6": Param(1e-6, 10.0),
     "zeta1": Param(0.01, 0.99, False, _BOTH),
     "zeta2": Param(1.01, 4.0, False, _LO),
@@ -86,7 +90,7 @@ SPACES: dict[str, dict[str, Param]] = {
         **_SURFACE,
         "gamma": Param(1e-5, 100.0),
         "omega": Param(1e-4, 100.0),
-        "l_hat0": Param(1e-4, 1e3),
+        "l_hat0": Param(1e-4, 1e3, True, _LO),
     },
     "FoFxNTSM": {
         **_SURFACE,
@@ -103,7 +107,7 @@ SPACES: dict[str, dict[str, Param]] = {
         "m1": Param(0.02, 2.0, True, (False, True)),
         "m2": Param(0.02, 2.0, True, (False, True)),
         "m3": Param(0.02, 2.0, True, (False, True)),
-        "k0": Param(1e-3, 1e5),
+        "k0": Param(1e-3, 1e5, True, _LO),
     },
 }
 
