@@ -604,34 +604,44 @@ ENCODER_CONDITIONS = ("encoder", "encoder_f20", "encoder_f200", "noise", "noise_
 
 
 def realism_conclusions(meta: dict) -> str:
-    """REALISM_CONCLUSIONS with the parts counted from the study's cells and verdicts."""
+    """REALISM_CONCLUSIONS with the parts counted from the study's cells and verdicts.
+
+    A study without a condition or claim that a part counts (a small one of the tests) gets
+    "n/a" in that part.
+    """
     cells = meta["cells"]
-    fam = [(c, k, cell) for c in ENCODER_CONDITIONS for k, cell in cells[c].items()
+    fam = [(c, k, cell) for c in ENCODER_CONDITIONS if c in cells for k, cell in cells[c].items()
            if k.split("/")[1] in ("AFoFxNTSM", "FoFxNTSM")]  # fmt: skip
     expect(all(cell["status"] == "ok" and cell["n_diverged"] == 0 for _, _, cell in fam),
            "AFoFxNTSM and FoFxNTSM never diverge under the encoder conditions")  # fmt: skip
     med = [cell["metrics"]["rms_steady"]["median"] for _, _, cell in fam]
     encoder_range = (f"{g(min(med), 3)} to {g(max(med), 3)} rad (the median steady RMS of each "
-                     "of their entries)")  # fmt: skip
-    adapt = next(v for v in meta["verdicts"] if v["key"] == "adaptation_case2")
-    per = adapt["per_condition"].values()
-    n = len(per)
-    b_better = sum("FoFxNTSM is better" in r["why"] for r in per)
-    a_better = sum(r["verdict"] == "holds" for r in per)
-    paper_equal = sum("equal within" in r["paper_why"] for r in per)
-    expect(b_better + a_better <= n and paper_equal <= n, "the adaptation counts")
-    adaptation = (f"at the paper's gains AFoFxNTSM equals FoFxNTSM within 10 % in {paper_equal} "
-                  f"of {n} conditions; with the gains tuned for the claim, FoFxNTSM with fixed "
-                  f"bounds tracks better in {b_better} of {n}, AFoFxNTSM in {a_better}, and the "
-                  f"two are equal within 10 % in the other {n - b_better - a_better}")  # fmt: skip
-    ideal = cells["ideal"]
-    same = [k for k, c in cells["model_20"].items() if k.split("/")[1] == "ATDENTSM"
-            and c["metrics"]["rms_steady"] == ideal[k]["metrics"]["rms_steady"]]  # fmt: skip
-    expect(len(same) > 0, "ATDENTSM's model-error rows equal its ideal ones")
-    model_free = ("ATDENTSM reads no model but its constant M̄, so the model error leaves it "
-                  "unchanged by construction: its rows there equal its ideal-arm rows to "
-                  f"the bit ({len(same)} of its entries), which is no evidence of "
-                  "robustness.")  # fmt: skip
+                     "of their entries)") if med else "n/a"  # fmt: skip
+    adapt = next((v for v in meta["verdicts"] if v["key"] == "adaptation_case2"), None)
+    adaptation = "n/a"
+    if adapt is not None:
+        per = adapt["per_condition"].values()
+        n = len(per)
+        b_better = sum("FoFxNTSM is better" in r["why"] for r in per)
+        a_better = sum(r["verdict"] == "holds" for r in per)
+        paper_equal = sum("equal within" in r["paper_why"] for r in per)
+        expect(b_better + a_better <= n and paper_equal <= n, "the adaptation counts")
+        adaptation = (
+            f"at the paper's gains AFoFxNTSM equals FoFxNTSM within 10 % in {paper_equal} of "
+            f"{n} conditions; with the gains tuned for the claim, FoFxNTSM with fixed bounds "
+            f"tracks better in {b_better} of {n}, AFoFxNTSM in {a_better}, and the two are "
+            f"equal within 10 % in the other {n - b_better - a_better}"
+        )
+    model_free = ""
+    if "model_20" in cells and "ideal" in cells:
+        ideal = cells["ideal"]
+        same = [k for k, c in cells["model_20"].items() if k.split("/")[1] == "ATDENTSM"
+                and c["metrics"]["rms_steady"] == ideal[k]["metrics"]["rms_steady"]]  # fmt: skip
+        expect(len(same) > 0, "ATDENTSM's model-error rows equal its ideal ones")
+        model_free = ("ATDENTSM reads no model but its constant M̄, so the model error leaves "
+                      "it unchanged by construction: its rows there equal its ideal-arm rows to "
+                      f"the bit ({len(same)} of its entries), which is no evidence of "
+                      "robustness.")  # fmt: skip
     return REALISM_CONCLUSIONS.format(encoder_range=encoder_range, adaptation=adaptation,
                                       model_free=model_free)  # fmt: skip
 

@@ -15,8 +15,8 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-__all__ = ["BOUND_LIMIT", "BOUND_REL", "binding", "bound_share", "case_bound_shares",
-           "format_bound_share"]  # fmt: skip
+__all__ = ["BOUND_LIMIT", "BOUND_REL", "binding", "bound_share", "bound_share_lines",
+           "case_bound_shares", "format_bound_share"]  # fmt: skip
 
 # A share of a front's points above this on a bound that is not physical: the box binds.
 BOUND_LIMIT = 0.05
@@ -157,3 +157,23 @@ def case_bound_shares(data: Mapping[str, Any]) -> dict[str, dict[str, dict[str, 
     spaces = data.get("provenance", {}).get("spaces", {})
     return {name: bound_share(pts, spaces.get(name, SPACES[name]))
             for name, pts in data["fronts"].items()}  # fmt: skip
+
+
+def bound_share_lines(case: int, data: Mapping[str, Any]) -> list[str]:
+    """The lines ``fosmc tune --fair`` prints: each controller's shares on its box's bounds.
+
+    Parameters
+    ----------
+    case : int
+        The case, as the first line names it.
+    data : mapping
+        The case's fair-search data.
+
+    Returns
+    -------
+    list of str
+        A heading line, then :func:`format_bound_share` of each controller, indented.
+    """
+    head = (f"case {case}: share of each front's points on a bound of its box (binds: over "
+            f"{100 * BOUND_LIMIT:.0f} % on an end that is not physical)")  # fmt: skip
+    return [head] + ["  " + format_bound_share(n, s) for n, s in case_bound_shares(data).items()]

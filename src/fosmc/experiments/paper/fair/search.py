@@ -65,13 +65,8 @@ from ...._io import atomic_write_text, folder_lock
 from ...runs.runfiles import check_fingerprint, clear_folder, digest, scan_runs
 from ...runs.runner import Executor, run_pending
 from ..published import PAPER_RMS
-from .bounds import BOUND_LIMIT, case_bound_shares, format_bound_share
-from .fronts import (
-    front,
-    front_shift,
-    nearest_to,
-    within_budget,
-)
+from .bounds import bound_share_lines
+from .fronts import front, front_shift, nearest_to, within_budget
 from .schema import check_fair_data
 from .space import CASES, PROPOSED, SPACES
 from .study import FairSettings, run_study
@@ -344,12 +339,7 @@ def tune_fair(
         written[c] = path
         _warn_empty_fronts(path, data, st)
         if not quiet:
-            print(
-                f"case {c}: share of each front's points on a bound of its box "
-                f"(binds: over {100 * BOUND_LIMIT:.0f} % on an end that is not physical)"
-            )
-            for name, shares in case_bound_shares(data).items():
-                print("  " + format_bound_share(name, shares), flush=True)
+            print("\n".join(bound_share_lines(c, data)), flush=True)
     return written
 
 
