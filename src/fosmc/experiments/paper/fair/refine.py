@@ -13,7 +13,7 @@ runs, under the same budget:
 - by CMA-ES (Hansen's covariance matrix adaptation, the ``cmaes`` package that
   Optuna's own CmaEsSampler uses), in the search's coordinates (each gain
   mapped onto [0, 1] of its box, log10 for a log box), started at the chosen
-  point with a step of ``sigma0`` of the box. CMA-ES because it is the
+  point with a step of ``sigma0`` of the box (:data:`SIGMA0`). CMA-ES because it is the
   standard local search for 10-20 continuous gains with noisy, non-smooth
   objectives, needs no gradient, and asks a whole generation at a time, which
   is one batch of :func:`~fosmc.experiments.paper.fair.study.evaluate_batch`;
@@ -37,11 +37,16 @@ from ...._extras import require
 from .space import SPACES, Param, build_controller
 from .study import FairSettings, evaluate_batch, startup_cap, startup_violation
 
-__all__ = ["INFEASIBLE", "budget_violation", "cma_minimize", "rank_value", "refine",
-           "refine_case"]  # fmt: skip
+__all__ = ["INFEASIBLE", "SIGMA0", "budget_violation", "cma_minimize", "rank_value",
+           "refine", "refine_case"]  # fmt: skip
 
 # The value of an infeasible trial: above every log10 RMS a run can have, by its violation.
 INFEASIBLE = 1e3
+# The refinement's initial step, a fraction of each box (in the search's coordinates). Measured
+# on the shipped Case 2 chosen points (360 runs, 2026-12-24): 0.1 (0.4-0.8 decades a gain in
+# boxes of 4-8 decades) found nothing better for AFoFxNTSM and FoFxNTSM; 0.03 moved them
+# 9.18e-5 -> 1.61e-5 and 2.58e-5 -> 1.54e-5 rad, with 232 and 235 of 360 runs within the budget.
+SIGMA0 = 0.03
 
 
 def _to_unit(params: Mapping[str, float], space: Mapping[str, Param]) -> np.ndarray:
@@ -184,7 +189,7 @@ def refine(
     settings: FairSettings,
     *,
     runs: int = 360,
-    sigma0: float = 0.1,
+    sigma0: float = SIGMA0,
     seed: int = 0,
 ) -> dict[str, Any]:
     """The local refinement of ``name``'s chosen point on Case ``case``.
@@ -206,7 +211,7 @@ def refine(
         The runs of the refinement, the start included (the same for every
         compared controller).
     sigma0, seed : float, int
-        As for :func:`cma_minimize`.
+        As for :func:`cma_minimize` (``sigma0`` default :data:`SIGMA0` here).
 
     Returns
     -------
@@ -271,7 +276,7 @@ def refine_case(
     settings: FairSettings,
     *,
     runs: int = 360,
-    sigma0: float = 0.1,
+    sigma0: float = SIGMA0,
     progress: Callable[[str], None] | None = None,
 ) -> dict[str, dict[str, Any]]:
     """:func:`refine` of every controller's chosen point of one case, with the same runs.
@@ -285,7 +290,7 @@ def refine_case(
         The search's settings (its simulation settings, start-up rule, engine, seed).
     runs : int, default 360
         Runs of each controller's refinement.
-    sigma0 : float, default 0.1
+    sigma0 : float, default :data:`SIGMA0`
         The initial step, a fraction of each box.
     progress : callable, optional
         Called with a line as each controller's refinement ends.
