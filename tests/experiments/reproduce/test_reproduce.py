@@ -314,7 +314,7 @@ def test_the_numbers_do_not_depend_on_the_executor(tiny_serial, scheduler, worke
 
     st = dataclasses.replace(TINY, workers=workers, scheduler=scheduler)
     got = run_all(st, lambda label: None)
-    assert len(tiny_serial.rerun) > 3 and len(tiny_serial.sweeps) == 3
+    assert len(tiny_serial.rerun) > 3 and len(tiny_serial.sweeps) == 4  # the base and 3 settings
     assert _differences(_numbers(got), _numbers(tiny_serial)) == []
     assert sorted(got.kept) == sorted(tiny_serial.kept) and got.kept
     for name, res in tiny_serial.kept.items():

@@ -9,9 +9,10 @@ every controller of a case gets
   (mean over joints, [T_w, T]);
 - the same sampler (Optuna's NSGA-II, the same population and seed rule),
   the same number of trials, and a box on every gain of the law (its start
-  value enqueued as the first trial): log-uniform over four to eight decades
-  for a gain, the whole physical domain for an exponent, so that a front does
-  not crowd a bound that is not physical (:mod:`~fosmc.experiments.paper.fair.bounds`
+  value enqueued as the first trial): log-uniform over five to nine decades
+  for a gain (two for ATDENTSM's M̄ scale, up to the TDE's stability limit),
+  the whole physical domain for an exponent, so that a front does not crowd
+  a bound that is not physical (:mod:`~fosmc.experiments.paper.fair.bounds`
   reports the share that does);
 - the same bound on the start-up: each joint's start-up peak torque within the
   PUMA 560's limit (``startup_rule="physical"``), or the earlier rule of 1.1
