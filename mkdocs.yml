@@ -82,6 +82,7 @@ nav:
   - Findings:
       - The paper's claims: findings.md
       - On a real PUMA 560: realism.md
+      - What to deploy on a real PUMA 560: deploy.md
   - Tutorials:
       - tutorials/index.md
       - Simulate one controller: tutorials/simulate.md
@@ -91,6 +92,7 @@ nav:
       - Monte Carlo, locally and on Dask: tutorials/monte-carlo.md
       - Tuning: tutorials/tuning.md
       - Write a study of your own: tutorials/study.md
+      - Tune on your own robot's real drive: tutorials/real-drive.md
   - User guide:
       - Controllers and the closed loop: controllers.md
       - Robot models: robots.md
@@ -119,6 +121,7 @@ nav:
       - The fair search: api/fair.md
       - fosmc.experiments.reproduce: api/reproduce.md
       - fosmc.experiments.realism: api/realism.md
+      - fosmc.experiments.drive: api/drive.md
       - fosmc.cli: api/cli.md
       - fosmc.mujoco: api/mujoco.md
       - fosmc.ros2: api/ros2.md

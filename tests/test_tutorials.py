@@ -46,6 +46,8 @@ EXPECTED = {
     "own_study": [r"^\| ε\(0\) \(rad\) \| seed \|", r"^4 runs now, 0 on the second call \(4 of 4",
                   r"published: MANIFEST\.json, study\.json, study\.md",
                   r"largest start-up torque: [\d.]+ N m"],
+    "real_drive": [r"^\| controller \| feasible \| front \| least RMS", r"^\| STA \| \d+ of \d+ \|",
+                   r"^\| ComputedTorquePD \| \d+ of \d+ \|.*\| kalman \|"],
 }  # fmt: skip
 
 

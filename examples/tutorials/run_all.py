@@ -26,6 +26,7 @@ ROOT = HERE.parents[1]
 # In the order of the site's pages.
 TUTORIALS = (
     "simulate", "compare", "urdf_robot", "own_controller", "monte_carlo", "tuning", "own_study",
+    "real_drive",
 )  # fmt: skip
 # The figures each page shows: the file in the script's output folder -> its name on the site.
 FIGURES = {

@@ -66,6 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
     argparse.ArgumentParser
         The parser; ``parse_args`` gives the namespace that :func:`main` runs.
     """
+    from ..experiments.drive import cli as drive
     from ..experiments.realism import cli as realism
 
     p = argparse.ArgumentParser(
@@ -77,6 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
     runs.add_parsers(sub)
     studies.add_parsers(sub)
     realism.add_parser(sub)
+    drive.add_parser(sub)
     cache.add_parsers(sub)
     ros2.add_parsers(sub)
     return p

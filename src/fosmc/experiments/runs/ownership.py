@@ -223,11 +223,12 @@ def check_own_folder(out: Path, command: str, *, record: str | None = None,
 
 # the records of the resumable studies (``out/<kind>.json``), by the command that writes them
 RECORDS = {"sweep": "fosmc sweep", "tune": "fosmc tune", "fair-search": "fosmc tune --fair",
-           "realism-study": "fosmc realism"}  # fmt: skip
+           "realism-study": "fosmc realism", "drive-search": "fosmc drive tune"}  # fmt: skip
 _SIGNS = {"realism-study": "realism"}  # the record of a study that also signs a MANIFEST.json
 # the files a resumable study writes beside its record: one without the record is not its own
 _OUTPUTS = {"sweep": ("results.parquet", "results.csv"),
-            "tune": ("tune.db", "best_gains.toml", "trials.csv", "history.png")}  # fmt: skip
+            "tune": ("tune.db", "best_gains.toml", "trials.csv", "history.png"),
+            "drive-search": ("drive_fronts.json",)}  # fmt: skip
 
 
 def check_study_folder(out: Path, kind: str, *, restart: bool = False) -> None:
