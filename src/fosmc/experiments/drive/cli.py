@@ -166,12 +166,13 @@ def validate_main(args: argparse.Namespace) -> int:
     seeds = args.seeds or (2 if args.quick else SEEDS)
     configs = baselines()
     for name, c in data["controllers"].items():
-        seen: dict[int, str] = {}
+        by_trial: dict[int, list[str]] = {}
         for rule, r in c["chosen"].items():
-            if r is None or r["trial"] in seen:
-                continue
-            seen[r["trial"]] = rule
-            configs.append(Config(f"{name}/{rule}", name, r["params"]))
+            if r is not None:
+                by_trial.setdefault(r["trial"], []).append(rule)
+        for t, rules in by_trial.items():
+            params = next(r for r in c["chosen"].values() if r is not None and r["trial"] == t)
+            configs.append(Config(f"{name}/{'+'.join(rules)}", name, params["params"]))
     out = Path(args.out)
     check_output_dir(str(out), "--out")
     out.mkdir(parents=True, exist_ok=True)

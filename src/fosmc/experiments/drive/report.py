@@ -85,6 +85,38 @@ def _heldout_index(rows: list[dict]) -> dict[tuple[str, str], dict]:
     return {(r["config"], r["variant"]): r for r in rows}
 
 
+def config_key(rows: list[dict], name: str, rule: str) -> str | None:
+    """The held-out configuration of ``name`` chosen by ``rule`` (``"NAME/rule+rule"``).
+
+    Parameters
+    ----------
+    rows : list of dict
+        The held-out rows.
+    name, rule : str
+        The controller and the rule.
+
+    Returns
+    -------
+    str or None
+    """
+    for r in rows:
+        head, _, rules = r["config"].partition("/")
+        if head == name and rule in rules.split("+"):
+            return r["config"]
+    return None
+
+
+def _meets(r: dict | None) -> bool:
+    ref = REFERENCE
+    return (
+        r is not None
+        and r["status"] == "ok"
+        and r["chattering_steady_mean"] <= ref["chattering_steady"] / 10
+        and r["rms_steady_mean"] <= ref["rms_steady"]
+        and r["saturated_seconds_mean"] < ref["saturated_seconds"]
+    )
+
+
 def _cell(r: dict | None) -> str:
     if r is None:
         return "—"
@@ -94,6 +126,14 @@ def _cell(r: dict | None) -> str:
         f"{r['rms_steady_mean']:.3g} / {r['chattering_steady_mean']:.3g} / "
         f"{r['saturated_seconds_mean']:.3g}"
     )
+
+
+def _configs(rows: list[dict]) -> list[str]:
+    out: list[str] = []
+    for r in rows:
+        if r["config"] not in out:
+            out.append(r["config"])
+    return out
 
 
 def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
@@ -157,7 +197,7 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
         name, r = pick
         est, gains = describe(name, r["params"])
         m = r["metrics"]
-        h = idx.get((f"{name}/{rule}", "tuned"))
+        h = idx.get((config_key(heldout, name, rule) or "", "tuned"))
         worst = (
             "—"
             if h is None or h["status"] != "ok"
@@ -171,6 +211,23 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
             f"{m['chattering_steady_worst']:.3g} / {m['saturated_seconds_worst']:.3g} | "
             f"{_cell(h)} | {worst} |"
         )
+    met = [k for k in _configs(heldout) if _meets(idx.get((k, "tuned")))]
+    L += [
+        "",
+        "### The issue's target",
+        "",
+        "At least 10 times less steady chattering than the reference row "
+        f"(<= {ref['chattering_steady'] / 10:.3g} N m/s), with no worse steady RMS "
+        f"(<= {ref['rms_steady']:.3g} rad) and less time saturated "
+        f"(< {ref['saturated_seconds']:.3g} s), on the held-out seeds (mean): "
+        + (
+            f"met by {', '.join(met)}."
+            if met
+            else "met by no configuration. The fronts show why: the column 'least RMS at "
+            "chattering <= reference / 10' below is each controller's best steady RMS at "
+            "that chattering on its front."
+        ),
+    ]
     L += [
         "",
         "## Each controller's front",
@@ -211,8 +268,8 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
         L.append(f"| {k} | " + " | ".join(_cell(idx.get((k, v.key))) for v in VARIANTS) + " |")
     L += [
         "",
-        "What each loses away from its tuning: the held-out mean steady RMS under each "
-        "condition over that as tuned (× 1 = nothing lost).",
+        "What each loses away from its tuning: the held-out mean steady RMS / chattering "
+        "under each condition over those as tuned (× 1: nothing lost; above 1: worse).",
         "",
         "| configuration | " + " | ".join(v.label for v in VARIANTS[1:]) + " |",
         "|---|" + "---|" * (len(VARIANTS) - 1),
@@ -225,7 +282,10 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
             if base is None or r is None or base["status"] != "ok" or r["status"] != "ok":
                 cells.append("diverged" if r is not None and r["status"] != "ok" else "—")
             else:
-                cells.append(f"× {r['rms_steady_mean'] / base['rms_steady_mean']:.3g}")
+                cells.append(
+                    f"× {r['rms_steady_mean'] / base['rms_steady_mean']:.3g} / "
+                    f"× {r['chattering_steady_mean'] / base['chattering_steady_mean']:.3g}"
+                )
         L.append(f"| {k} | " + " | ".join(cells) + " |")
     L += [
         "",

@@ -21,7 +21,7 @@ from . import space as sp
 from .fronts import REFERENCE, RULES, choose, convergence, feasible, front
 from .trial import OBJECTIVES, DriveSettings
 
-__all__ = ["bound_share", "load_fronts", "slim", "summarize"]
+__all__ = ["bound_share", "load_fronts", "load_heldout", "slim", "summarize"]
 
 
 def slim(rec: dict, seeds: bool = False) -> dict:
@@ -202,4 +202,39 @@ def load_fronts(path: str | Path | None = None) -> dict[str, Any]:
         for i, p in enumerate(c["front"]):
             if not feasible(p):
                 raise ValueError(f"{source}: controllers.{name}.front[{i}] is not feasible")
+    return data
+
+
+def load_heldout(path: str | Path | None = None) -> dict[str, Any]:
+    """The held-out validation's rows: the shipped ``heldout.json``, or ``path``.
+
+    Parameters
+    ----------
+    path : path, optional
+        A ``heldout.json`` of ``fosmc drive validate``; default the shipped one.
+
+    Returns
+    -------
+    dict
+        ``settings``, ``seeds`` and ``rows``.
+
+    Raises
+    ------
+    ValueError
+        If the file cannot be read, is not JSON, or lacks a key.
+    """
+    if path is None:
+        source = "fosmc/experiments/drive/data/heldout.json"
+        file: Any = resources.files("fosmc.experiments.drive").joinpath("data/heldout.json")
+    else:
+        source, file = str(path), Path(path)
+    try:
+        data = json.loads(file.read_bytes().decode("utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        raise ValueError(f"{source}: cannot read the held-out rows ({exc})") from None
+    if not isinstance(data, dict) or not all(k in data for k in ("settings", "seeds", "rows")):
+        raise ValueError(f"{source}: the held-out rows need 'settings', 'seeds' and 'rows'")
+    for i, r in enumerate(data["rows"]):
+        if not isinstance(r, dict) or not {"config", "variant", "status"} <= set(r):
+            raise ValueError(f"{source}: rows[{i}] needs 'config', 'variant' and 'status'")
     return data
