@@ -63,17 +63,7 @@ def test_a_quick_search_resumes_and_validates_end_to_end(tmp_path):
         assert c["front"] and all(fronts.feasible(p) for p in c["front"])
         assert c["start"]["params"]["estimator"] == "difference"
         assert c["start"]["metrics"]["status"] == "ok"
-    assert {v["key"] for v in data["verdicts"]} == {
-        "rms_vs_STA",
-        "chattering_vs_STA",
-        "rms_vs_ComputedTorquePD",
-        "chattering_vs_ComputedTorquePD",
-    } - {
-        "rms_vs_STA",
-        "chattering_vs_STA",
-        "rms_vs_ComputedTorquePD",
-        "chattering_vs_ComputedTorquePD",
-    }  # AFoFxNTSM was not searched: no claim is judged
+    assert data["verdicts"] == []  # AFoFxNTSM was not searched: no claim is judged
     val = tmp_path / "val"
     r = _fosmc(
         "drive",
@@ -94,3 +84,15 @@ def test_a_quick_search_resumes_and_validates_end_to_end(tmp_path):
     page = (val / "deploy.md").read_text()
     assert page.startswith("# What to deploy on a real PUMA 560")
     assert "| STA |" in page and (val / "figures" / "drive_fronts.png").stat().st_size > 1000
+
+
+@pytest.mark.slow
+def test_a_dask_cluster_finds_the_fronts_of_a_pool(tmp_path):
+    fronts_of = {}
+    for where in ("serial", "local"):
+        out = tmp_path / where
+        r = _fosmc("drive", "tune", "--quick", "--controllers", "ComputedTorquePD",
+                   "--scheduler", where, "--out", str(out), "--quiet", cwd=tmp_path)  # fmt: skip
+        assert r.returncode == 0, r.stderr
+        fronts_of[where] = json.loads((out / "drive_fronts.json").read_text())["controllers"]
+    assert fronts_of["local"] == fronts_of["serial"]

@@ -173,3 +173,24 @@ def test_bound_share_counts_points_at_a_non_physical_end():
     assert "est_cutoff@hi" not in share  # 500 Hz, Nyquist: the end of its domain
     assert share["est_lipschitz@lo"] == 1.0  # of the Levant points only
     assert np.isclose(sum(1 for k in share if k.startswith("k1")), 0)
+
+
+def _data(studies):
+    return {"controllers": {n: {"front": fronts.front(r)} for n, r in studies.items()}}
+
+
+def test_a_ratio_within_the_search_noise_is_void_and_beyond_it_stands():
+    s = _studies(True)  # A better by a factor 3 at every budget
+    entries = verdicts.judge_all(s)
+    same = verdicts.with_noise(entries, [_data(s), _data(s)])  # a repeat that moved nothing
+    assert all(e["verdict"] == "reproduced" and e["search_noise"] == 1.0 for e in same)
+    moved = _studies(True)
+    for r in moved["AFoFxNTSM"]:  # the repeat's AFoFxNTSM front is 50 times worse in RMS
+        r["metrics"]["rms_steady_worst"] *= 50
+    out = verdicts.with_noise(entries, [_data(s), _data(moved)])
+    rms = next(e for e in out if e["key"] == "rms_case2")
+    assert rms["search_noise"] == pytest.approx(50.0)
+    assert rms["verdict"] == "within search noise"
+    assert rms["verdict_before_noise"] == "reproduced"
+    chat = next(e for e in out if e["key"] == "chatter_case2")
+    assert chat["verdict"] == "reproduced"  # its fronts did not move in chattering at budget

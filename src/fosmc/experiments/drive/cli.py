@@ -39,6 +39,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     t.add_argument("--seeds", type=int, help="Monte Carlo seeds per trial (default 4)")
     t.add_argument("--population", type=int, help="NSGA-II population (default 50)")
     t.add_argument(
+        "--seed",
+        type=int,
+        help="the search's seed: its samplers' and its Monte "
+        "Carlo seeds (default 0; another one repeats the search, for its noise)",
+    )
+    t.add_argument(
         "--controllers",
         nargs="+",
         metavar="NAME",
@@ -60,6 +66,15 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
     v.add_argument("--fronts", help="a drive_fronts.json of `fosmc drive tune` (default: shipped)")
     v.add_argument("--out", default="fosmc-drive-validate", help="output folder")
     v.add_argument("--seeds", type=int, help="fresh seeds (default 16)")
+    v.add_argument(
+        "--noise",
+        nargs="+",
+        metavar="FILE",
+        help="drive_fronts.json of the same "
+        "search repeated with other --seed: the verdicts' search-noise margins "
+        "(default: the shipped repeat)",
+    )
+    v.add_argument("--no-noise", action="store_true", help="no search-noise margins")
     v.add_argument("--quick", action="store_true", help="2 seeds, 3 s horizon, for CI")
     v.add_argument("--quiet", action="store_true", help="no progress lines")
     v.set_defaults(func=validate_main)
@@ -92,7 +107,7 @@ def tune_main(args: argparse.Namespace) -> int:
     from .trial import DriveSettings
     from .verdicts import judge_all
 
-    for k, lo in (("trials", 2), ("seeds", 1), ("population", 2), ("workers", 1)):
+    for k, lo in (("trials", 2), ("seeds", 1), ("population", 2), ("workers", 1), ("seed", 0)):
         _positive(k, getattr(args, k), lo)
     names = tuple(args.controllers or sp.CONTROLLERS)
     for n in names:
@@ -154,11 +169,15 @@ def validate_main(args: argparse.Namespace) -> int:
     from ..._io import atomic_write_text, check_output_dir
     from .heldout import SEEDS, VARIANTS, Config, baselines, validate
     from .report import fronts_figure, page
-    from .summary import load_fronts
+    from .summary import load_fronts, shipped_repeats
     from .trial import DriveSettings
+    from .verdicts import with_noise
 
     _positive("seeds", args.seeds, 1)
     data = load_fronts(args.fronts)
+    if not args.no_noise:
+        repeats = [load_fronts(f) for f in args.noise] if args.noise else shipped_repeats()
+        data["verdicts"] = with_noise(data.get("verdicts", []), [data, *repeats])
     s = dict(data["provenance"]["settings"])
     if args.quick:
         s["horizon"] = QUICK["horizon"]

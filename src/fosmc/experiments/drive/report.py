@@ -294,17 +294,24 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
         "The same rule on both drives: at every budget of either controller's trials, "
         "each one's best value within it (10 % slack; ties within 10 %). The ideal arm's "
         "column applies it to the shipped fair fronts (steady window); the findings page's "
-        "verdicts read the paper's own budget and window.",
+        "verdicts read the paper's own budget and window. The search noise is the largest "
+        "factor by which either controller's front moved, at a shared budget, between the "
+        "search and its repeat with another seed (its sampler's and its Monte Carlo "
+        "seeds): a ratio within it is the search's, not the controllers'.",
         "",
-        "| claim | real drive | ideal arm (same rule) | changed | measured | robustness |",
-        "|---|---|---|---|---|---|",
+        "| claim | real drive | ideal arm (same rule) | changed | measured | search noise "
+        "| robustness |",
+        "|---|---|---|---|---|---|---|",
     ]
     for v in data.get("verdicts", []):
         ideal = v["values"].get("ideal_arm")
         changed = "—" if ideal is None else ("yes" if ideal != v["verdict"] else "no")
+        noise = v.get("search_noise")
+        before = v.get("verdict_before_noise")
+        verdict = v["verdict"] + (f" (else {before})" if before else "")
         L.append(
-            f"| {v['claim']} | {v['verdict']} | {ideal or '—'} | {changed} | "
-            f"{v['measured']} | {v['robustness_summary']} |"
+            f"| {v['claim']} | {verdict} | {ideal or '—'} | {changed} | {v['measured']} | "
+            f"{'—' if noise is None else f'× {_g(float(noise))}'} | {v['robustness_summary']} |"
         )
     L += [
         "",

@@ -21,7 +21,7 @@ from . import space as sp
 from .fronts import REFERENCE, RULES, choose, convergence, feasible, front
 from .trial import OBJECTIVES, DriveSettings
 
-__all__ = ["bound_share", "load_fronts", "load_heldout", "slim", "summarize"]
+__all__ = ["bound_share", "load_fronts", "load_heldout", "shipped_repeats", "slim", "summarize"]
 
 
 def slim(rec: dict, seeds: bool = False) -> dict:
@@ -157,13 +157,29 @@ def summarize(
     return out
 
 
-def load_fronts(path: str | Path | None = None) -> dict[str, Any]:
+def shipped_repeats() -> list[dict[str, Any]]:
+    """The shipped repeats of the search with other seeds (``data/drive_fronts_seed<k>.json``).
+
+    Returns
+    -------
+    list of dict
+        Their data, by seed.
+    """
+    folder = resources.files("fosmc.experiments.drive").joinpath("data")
+    names = sorted(p.name for p in folder.iterdir() if p.name.startswith("drive_fronts_seed"))
+    return [load_fronts(name=n) for n in names]
+
+
+def load_fronts(path: str | Path | None = None, *, name: str = "drive_fronts.json") -> dict[
+        str, Any]:  # fmt: skip
     """The real-drive search's data: the shipped file, or ``path``.
 
     Parameters
     ----------
     path : path, optional
         A ``drive_fronts.json`` of ``fosmc drive tune``; default the shipped one.
+    name : str
+        The shipped file read when ``path`` is None.
 
     Returns
     -------
@@ -176,8 +192,8 @@ def load_fronts(path: str | Path | None = None) -> dict[str, Any]:
         If the file cannot be read, is not JSON, or lacks a key (the message names it).
     """
     if path is None:
-        source = "fosmc/experiments/drive/data/drive_fronts.json"
-        file: Any = resources.files("fosmc.experiments.drive").joinpath("data/drive_fronts.json")
+        source = f"fosmc/experiments/drive/data/{name}"
+        file: Any = resources.files("fosmc.experiments.drive").joinpath(f"data/{name}")
     else:
         source, file = str(path), Path(path)
     try:

@@ -20,15 +20,17 @@ chattering), so the table says which verdicts the real drive changes.
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import Any
 
 import numpy as np
 
 from ..paper import fair
-from ..paper.verdicts import Verdict, claim_from_outcome, compare_fronts
+from ..paper.search_noise import WITHIN_NOISE
+from ..paper.verdicts import NOT, REPRODUCED, Verdict, claim_from_outcome, compare_fronts
 from .fronts import feasible
 
-__all__ = ["CLAIMS", "SETTINGS", "DriveClaim", "judge", "judge_all"]
+__all__ = ["CLAIMS", "SETTINGS", "DriveClaim", "judge", "judge_all", "noise_margin", "with_noise"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -245,3 +247,83 @@ def judge_all(studies: dict[str, list[dict]]) -> list[dict[str, Any]]:
     list of dict
     """
     return [judge(studies, c).to_json() for c in CLAIMS if c.a in studies and c.b in studies]
+
+
+def _front_move(a: list[dict], b: list[dict], target: str) -> float:
+    """How far one controller's best ``target`` moved between two point sets, at equal budgets."""
+    cols = [f"{k}_worst" for k in (target, *_BUDGET[target])]
+    cmp = compare_fronts(_matrix(a, cols), _matrix(b, cols), 0, (1, 2), tol=0.1, tie=0.0)
+    if cmp.n_budgets == 0 or not np.isfinite(cmp.ratio_min):
+        return math.inf
+    return float(max(cmp.ratio_max, 1.0 / cmp.ratio_min, 1.0))
+
+
+def noise_margin(runs: list[dict], name: str, target: str) -> float:
+    """The factor by which ``name``'s front moved in ``target`` between searches, >= 1.
+
+    Parameters
+    ----------
+    runs : list of dict
+        Two or more searches' data (``drive_fronts.json``), or one; each
+        contributes its front, and the first one also its front after half the
+        trials (``front_half_points``, where kept).
+    name : str
+        The controller.
+    target : str
+        The metric (``rms_steady``, ``chattering_steady``; ``settling`` is no
+        objective of the fronts and gets the largest margin of the other two).
+
+    Returns
+    -------
+    float
+        The largest move, over every pair of searches, of the best ``target`` at
+        a shared budget (1: no move; inf: no shared budget).
+    """
+    if target == "settling":
+        return max(noise_margin(runs, name, t) for t in ("rms_steady", "chattering_steady"))
+    sets = [d["controllers"][name]["front"] for d in runs if name in d["controllers"]]
+    moves = [
+        _front_move(sets[i], sets[j], target)
+        for i in range(len(sets))
+        for j in range(i + 1, len(sets))
+    ]
+    return max(moves, default=1.0)
+
+
+def with_noise(entries: list[dict], runs: list[dict]) -> list[dict]:
+    """The verdicts with their search-noise margins: a ratio within the margin is void.
+
+    A verdict "reproduced" whose largest ratio (B over A) is within the larger
+    margin of the two controllers, or "not reproduced" whose smallest is within
+    it, becomes :data:`~fosmc.experiments.paper.search_noise.WITHIN_NOISE`.
+
+    Parameters
+    ----------
+    entries : list of dict
+        verdicts.json entries (:func:`judge_all`).
+    runs : list of dict
+        The searches' data: the one judged first, then its repeats with other seeds.
+
+    Returns
+    -------
+    list of dict
+        Copies, with ``search_noise`` (the margin) and, where void,
+        ``verdict_before_noise``.
+    """
+    out = []
+    for e in entries:
+        c = next(x for x in CLAIMS if x.key == e["key"])
+        margin = max(noise_margin(runs, c.a, c.target), noise_margin(runs, c.b, c.target))
+        e = dict(e) | {"search_noise": margin}
+        v = e["values"]
+        if len(runs) > 1 and v["n_budgets"]:
+            strongest = v["ratio_max"] if e["verdict"] == REPRODUCED else 1.0 / v["ratio_min"]
+            if (
+                e["verdict"] in (REPRODUCED, NOT)
+                and v["outcome"] in ("a", "b")
+                and (strongest <= margin)
+            ):
+                e["verdict_before_noise"] = e["verdict"]
+                e["verdict"] = WITHIN_NOISE
+        out.append(e)
+    return out
