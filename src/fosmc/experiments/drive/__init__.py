@@ -24,8 +24,12 @@ Modules
     The held-out validation.
 :mod:`fosmc.experiments.drive.verdicts`
     The paper's Case 2 claims and the practitioner's comparisons, on the real drive.
+:mod:`fosmc.experiments.drive.recommend`
+    Each rule's recommended controller, and a configuration in words.
 :mod:`fosmc.experiments.drive.report`
-    The page, its recommendations and its figure.
+    The page "What to deploy on a real PUMA 560".
+:mod:`fosmc.experiments.drive.figure`
+    The figure of the fronts.
 :mod:`fosmc.experiments.drive.cli`
     The commands.
 """

@@ -167,8 +167,9 @@ def validate_main(args: argparse.Namespace) -> int:
         0 on success.
     """
     from ..._io import atomic_write_text, check_output_dir
+    from .figure import fronts_figure
     from .heldout import SEEDS, VARIANTS, Config, baselines, validate
-    from .report import fronts_figure, page
+    from .report import page
     from .summary import load_fronts, shipped_repeats
     from .trial import DriveSettings
     from .verdicts import with_noise

@@ -1,25 +1,23 @@
 """The page "What to deploy on a real PUMA 560": recommendations, fronts, held-out table, verdicts.
 
-:func:`recommend` picks, for each rule of :data:`~fosmc.experiments.drive.fronts.RULES`,
-the controller whose chosen point is best by the rule; :func:`page` writes the
-markdown from the search's data and the held-out rows; :func:`fronts_figure`
-draws every controller's front.
+:func:`page` writes the markdown from the search's data and the held-out rows
+(the recommendations of :mod:`~fosmc.experiments.drive.recommend`; the figure
+of :mod:`~fosmc.experiments.drive.figure`).
 """
 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from ..._io import atomic_savefig
 from ..realism import conditions as cd
 from .fronts import REFERENCE, RULES
 from .heldout import VARIANTS
+from .recommend import config_key, describe, recommend, remedy
 
-__all__ = ["describe", "fronts_figure", "page", "recommend"]
+__all__ = ["CONVERGED", "page"]
+
+CONVERGED = 0.05  # a front whose hypervolume moved less in its second half is converged
 
 
 def _g(x: Any) -> str:
@@ -30,80 +28,8 @@ def _g(x: Any) -> str:
     return f"{x:.3g}" if isinstance(x, float) else str(x)
 
 
-def describe(name: str, params: dict) -> tuple[str, str]:
-    """A configuration's estimator and its gains, in words.
-
-    Parameters
-    ----------
-    name : str
-        The controller.
-    params : dict
-        Its trial's values.
-
-    Returns
-    -------
-    (str, str)
-        The estimator (with its parameter), and the gains and remedy.
-    """
-    kind = params.get("estimator", "difference")
-    est = {
-        "difference": f"filtered difference, {params.get('est_cutoff', 0):.3g} Hz",
-        "levant": f"Levant RED, L = {params.get('est_lipschitz', 0):.3g} rad/s³",
-        "kalman": f"Kalman, S = {params.get('est_process', 0):.3g} rad²/s⁵",
-    }[kind]
-    gains = ", ".join(
-        f"{k} = {v:.4g}" for k, v in params.items() if k != "estimator" and not k.startswith("est_")
-    )
-    return est, gains
-
-
-def recommend(data: dict) -> dict[str, tuple[str, dict] | None]:
-    """Per rule, the controller whose chosen point is best by it, and that point.
-
-    Parameters
-    ----------
-    data : dict
-        The search's data (:func:`~fosmc.experiments.drive.summary.load_fronts`).
-
-    Returns
-    -------
-    dict
-        Rule -> (controller, record), or None if no controller has a point within its bounds.
-    """
-    out: dict[str, tuple[str, dict] | None] = {}
-    for rule, (_, key, _) in RULES.items():
-        picks = [
-            (n, c["chosen"][rule])
-            for n, c in data["controllers"].items()
-            if c["chosen"].get(rule) is not None
-        ]
-        out[rule] = min(picks, key=lambda p: p[1]["metrics"][key]) if picks else None
-    return out
-
-
 def _heldout_index(rows: list[dict]) -> dict[tuple[str, str], dict]:
     return {(r["config"], r["variant"]): r for r in rows}
-
-
-def config_key(rows: list[dict], name: str, rule: str) -> str | None:
-    """The held-out configuration of ``name`` chosen by ``rule`` (``"NAME/rule+rule"``).
-
-    Parameters
-    ----------
-    rows : list of dict
-        The held-out rows.
-    name, rule : str
-        The controller and the rule.
-
-    Returns
-    -------
-    str or None
-    """
-    for r in rows:
-        head, _, rules = r["config"].partition("/")
-        if head == name and rule in rules.split("+"):
-            return r["config"]
-    return None
 
 
 def _meets(r: dict | None) -> bool:
@@ -228,15 +154,32 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
             "that chattering on its front."
         ),
     ]
+    conv = {n: c["convergence"]["relative"] for n, c in data["controllers"].items()}
+    loose = [f"{n} {v:.0%}" for n, v in conv.items() if not v < CONVERGED]
+    L += [
+        "",
+        "### Convergence",
+        "",
+        f"A front counts as converged if the second half of its trials moved its hypervolume "
+        f"(log space) by less than {CONVERGED:.0%}. "
+        + (
+            f"Not converged at {st['trials']} trials: {', '.join(loose)}. Their fronts, and "
+            "every choice and verdict read off them, may still move with more trials; the "
+            "search noise of the verdicts measures by how much."
+            if loose
+            else f"Every front is converged at {st['trials']} trials."
+        ),
+    ]
     L += [
         "",
         "## Each controller's front",
         "",
         "| controller | trials | feasible | diverged | front | front after half | ε (decades) "
+        "| hypervolume moved in the second half "
         "| estimators on the front (difference/Levant/Kalman) | least chattering at RMS <= "
         "reference | least RMS at chattering <= reference / 10 | points on a box's "
         "non-physical end |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, c in data["controllers"].items():
         e = c["estimators_on_front"]
@@ -248,6 +191,7 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
         L.append(
             f"| {name} | {c['n_trials']} | {c['n_feasible']} | {c['n_diverged']} | "
             f"{len(c['front'])} | {c['front_half']} | {c['convergence']['epsilon']:.3g} | "
+            f"{c['convergence']['relative']:.1%} | "
             f"{e['difference']}/{e['levant']}/{e['kalman']} | {sm} | {tm} | {bs} |"
         )
     L += ["", "![fronts](figures/drive_fronts.png)", ""]
@@ -313,6 +257,23 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
             f"| {v['claim']} | {verdict} | {ideal or '—'} | {changed} | {v['measured']} | "
             f"{'—' if noise is None else f'× {_g(float(noise))}'} | {v['robustness_summary']} |"
         )
+    changed = [v for v in data.get("verdicts", [])
+               if v["values"].get("ideal_arm") not in (None, v["verdict"])]  # fmt: skip
+    if changed:
+        L += [
+            "",
+            "What the two controllers of each changed verdict use on the real drive "
+            "(the point of each front chosen at the reference row's budget, 'accurate'):",
+            "",
+        ]
+        for v in changed:
+            parts = []
+            for side in ("a", "b"):
+                name = v["values"][side]
+                pick = data["controllers"][name]["chosen"].get("accurate")
+                parts.append(f"{name}: " + ("no point within the budget" if pick is None
+                                            else remedy(name, pick["params"])))  # fmt: skip
+            L.append(f"- {v['claim']}: " + "; ".join(parts) + ".")
     L += [
         "",
         "## Reproduce",
@@ -324,55 +285,3 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
         "",
     ]
     return "\n".join(L)
-
-
-def fronts_figure(data: dict, path: str | Path) -> Path:
-    """Every controller's front: worst-seed steady RMS against chattering, coloured by saturation.
-
-    Parameters
-    ----------
-    data : dict
-        The search's data.
-    path : path
-        The figure's file.
-
-    Returns
-    -------
-    Path
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    names = list(data["controllers"])
-    fig, axes = plt.subplots(
-        1,
-        len(names),
-        figsize=(2.9 * len(names) + 1.0, 3.4),
-        sharex=True,
-        sharey=True,
-        squeeze=False,
-        layout="constrained",
-    )
-    ref = data["reference"]
-    for ax, name in zip(axes[0], names, strict=True):
-        pts = data["controllers"][name]["front"]
-        x = np.array([p["metrics"]["chattering_steady_worst"] for p in pts])
-        y = np.array([p["metrics"]["rms_steady_worst"] for p in pts])
-        c = np.array([max(p["metrics"]["saturated_seconds_worst"], 1e-4) for p in pts])
-        if len(pts):
-            sc = ax.scatter(x, y, c=np.log10(c), s=10, cmap="viridis", vmin=-4, vmax=1.3)
-        ax.plot([ref["chattering_steady"]], [ref["rms_steady"]], "r*", ms=10, label="reference")
-        ax.axvline(ref["chattering_steady"] / 10, color="r", lw=0.7, ls="--")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_title(name, fontsize=9)
-        ax.set_xlabel("steady chattering, N m/s")
-    axes[0][0].set_ylabel("steady RMS, rad (worst seed)")
-    axes[0][0].legend(fontsize=7, loc="lower left")
-    if any(data["controllers"][n]["front"] for n in names):
-        fig.colorbar(sc, ax=axes[0].tolist(), label="log10 time saturated, s", shrink=0.9, pad=0.01)
-    out = atomic_savefig(fig, Path(path), dpi=110)
-    plt.close(fig)
-    return out
