@@ -75,6 +75,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         "(default: the shipped repeat)",
     )
     v.add_argument("--no-noise", action="store_true", help="no search-noise margins")
+    v.add_argument(
+        "--rows",
+        metavar="FILE",
+        help="a heldout.json of an earlier validation of "
+        "the same fronts: write the page from its rows, simulating nothing",
+    )
     v.add_argument("--quick", action="store_true", help="2 seeds, 3 s horizon, for CI")
     v.add_argument("--quiet", action="store_true", help="no progress lines")
     v.set_defaults(func=validate_main)
@@ -170,7 +176,7 @@ def validate_main(args: argparse.Namespace) -> int:
     from .figure import fronts_figure
     from .heldout import SEEDS, VARIANTS, Config, baselines, validate
     from .report import page
-    from .summary import load_fronts, shipped_repeats
+    from .summary import load_fronts, load_heldout, shipped_repeats
     from .trial import DriveSettings
     from .verdicts import with_noise
 
@@ -205,8 +211,19 @@ def validate_main(args: argparse.Namespace) -> int:
                 flush=True,
             )
 
-    rows = validate(configs, st, seeds=seeds, progress=progress)
-    slim = [{k: v for k, v in r.items() if k != "seeds"} for r in rows]
+    if args.rows is not None:  # the rows of an earlier validation of these fronts
+        held = load_heldout(args.rows)
+        if held["settings"] != dataclasses.asdict(st):
+            raise ValueError(f"{args.rows}: its rows were run with other settings than the "
+                             "fronts' (or --quick)")  # fmt: skip
+        wanted = {c.key for c in configs}
+        if {r["config"] for r in held["rows"]} != wanted:
+            raise ValueError(f"{args.rows}: its configurations are not those chosen on the "
+                             "fronts")  # fmt: skip
+        slim, seeds = held["rows"], held["seeds"]
+    else:
+        rows = validate(configs, st, seeds=seeds, progress=progress)
+        slim = [{k: v for k, v in r.items() if k != "seeds"} for r in rows]
     atomic_write_text(
         out / "heldout.json",
         json.dumps(
@@ -225,7 +242,7 @@ def validate_main(args: argparse.Namespace) -> int:
     atomic_write_text(out / "deploy.md", page(data, slim, seeds, cmd))
     print(
         f"held-out validation: {len(configs)} configurations x {len(VARIANTS)} conditions x "
-        f"{seeds} seeds "
+        f"{seeds} seeds{' (rows read from ' + args.rows + ')' if args.rows else ''} "
         f"in {time.perf_counter() - t0:.0f} s; wrote {out}/deploy.md, heldout.json, "
         "verdicts.json"
     )

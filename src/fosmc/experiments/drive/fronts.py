@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from ..paper.fair.fronts import hypervolume, pareto_mask
+from ..paper.fair.fronts import log_shift, pareto_mask
 from .trial import OBJECTIVES, SAT_FLOOR
 
 __all__ = ["REFERENCE", "RULES", "choose", "convergence", "feasible", "front"]
@@ -115,6 +115,10 @@ def _log(p: np.ndarray) -> np.ndarray:
 def convergence(records: list[dict]) -> dict[str, float]:
     """How far the second half of the budget moved the front, in decades.
 
+    :func:`fosmc.experiments.paper.fair.fronts.log_shift` of the first half of the
+    trials against all of them, in log10 objective space (a time saturated below
+    :data:`~fosmc.experiments.drive.trial.SAT_FLOOR` counts as it).
+
     Parameters
     ----------
     records : list of dict
@@ -123,26 +127,16 @@ def convergence(records: list[dict]) -> dict[str, float]:
     Returns
     -------
     dict
-        ``hv_half``, ``hv_all``: hypervolumes (log10 space, against one decade beyond
-        the worst finite objective of the whole front's trials); ``relative`` =
-        (all - half) / all; ``epsilon``: the additive ε-indicator in decades (how far
-        the half front must move to dominate the whole one; 0 if it already does).
+        ``hv_early`` and ``hv_late`` (the hypervolumes of the half and whole fronts,
+        decades³, against one decade beyond the worst finite objective of all the
+        trials), ``relative`` = (late - early) / late, and ``epsilon``, the additive
+        ε-indicator in decades (0 if the half front already dominates the whole one).
     """
     half = [r for r in records[: len(records) // 2] if feasible(r)]
     every = [r for r in records if feasible(r)]
     if not half or not every:
-        return {"hv_half": 0.0, "hv_all": 0.0, "relative": math.inf, "epsilon": math.inf}
-    a, b = _log(_points(half)), _log(_points(every))
-    ref = b.max(axis=0) + 1.0
-    fa, fb = a[pareto_mask(a)], b[pareto_mask(b)]
-    hva, hvb = hypervolume(fa, ref), hypervolume(fb, ref)
-    eps = max(float(np.min(np.max(fa - y, axis=1))) for y in fb)
-    return {
-        "hv_half": hva,
-        "hv_all": hvb,
-        "relative": (hvb - hva) / hvb if hvb > 0 else 0.0,
-        "epsilon": max(eps, 0.0),
-    }
+        return log_shift(np.zeros((0, 3)), np.zeros((0, 3)))
+    return log_shift(_log(_points(half)), _log(_points(every)))
 
 
 def choose(records: list[dict], rule: str) -> dict | None:

@@ -157,6 +157,14 @@ def summarize(
     return out
 
 
+def _read_json(file: Any, source: str, what: str) -> Any:
+    """The JSON of ``file`` (a path or a package resource); any failure names ``source``."""
+    try:
+        return json.loads(file.read_bytes().decode("utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        raise ValueError(f"{source}: cannot read {what} ({exc})") from None
+
+
 def shipped_repeats() -> list[dict[str, Any]]:
     """The shipped repeats of the search with other seeds (``data/drive_fronts_seed<k>.json``).
 
@@ -196,10 +204,7 @@ def load_fronts(path: str | Path | None = None, *, name: str = "drive_fronts.jso
         file: Any = resources.files("fosmc.experiments.drive").joinpath(f"data/{name}")
     else:
         source, file = str(path), Path(path)
-    try:
-        data = json.loads(file.read_bytes().decode("utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
-        raise ValueError(f"{source}: cannot read the real-drive fronts ({exc})") from None
+    data = _read_json(file, source, "the real-drive fronts")
     if not isinstance(data, dict):
         raise ValueError(f"{source}: the real-drive fronts must be a JSON object")
     for k in ("objectives", "controllers", "bound", "provenance", "reference"):
@@ -244,10 +249,7 @@ def load_heldout(path: str | Path | None = None) -> dict[str, Any]:
         file: Any = resources.files("fosmc.experiments.drive").joinpath("data/heldout.json")
     else:
         source, file = str(path), Path(path)
-    try:
-        data = json.loads(file.read_bytes().decode("utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
-        raise ValueError(f"{source}: cannot read the held-out rows ({exc})") from None
+    data = _read_json(file, source, "the held-out rows")
     if not isinstance(data, dict) or not all(k in data for k in ("settings", "seeds", "rows")):
         raise ValueError(f"{source}: the held-out rows need 'settings', 'seeds' and 'rows'")
     for i, r in enumerate(data["rows"]):

@@ -22,6 +22,7 @@ __all__ = [
     "front",
     "front_shift",
     "hypervolume",
+    "log_shift",
     "nearest_to",
     "pareto_mask",
     "usable",
@@ -190,6 +191,23 @@ def front_shift(early: list[dict], late: list[dict]) -> dict[str, float]:
     """
     a = _log_objectives([r for r in early if feasible(r)])
     b = _log_objectives([r for r in late if feasible(r)])
+    return log_shift(a, b)
+
+
+def log_shift(a: np.ndarray, b: np.ndarray) -> dict[str, float]:
+    """:func:`front_shift` of two point sets already in log10 objective space.
+
+    Parameters
+    ----------
+    a, b : ndarray, shape (m, k)
+        The early and late trials' log10 objectives (any points; only their
+        fronts count).
+
+    Returns
+    -------
+    dict
+        ``hv_early``, ``hv_late``, ``relative`` and ``epsilon``, as :func:`front_shift`.
+    """
     if a.size == 0 or b.size == 0:
         return {"hv_early": 0.0, "hv_late": 0.0, "relative": math.inf, "epsilon": math.inf}
     ref = b.max(axis=0) + 1.0
