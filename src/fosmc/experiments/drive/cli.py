@@ -72,7 +72,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
         metavar="FILE",
         help="drive_fronts.json of the same "
         "search repeated with other --seed: the verdicts' search-noise margins "
-        "(default: the shipped repeat)",
+        "(default: the shipped repeat, for the shipped fronts)",
     )
     v.add_argument("--no-noise", action="store_true", help="no search-noise margins")
     v.add_argument(
@@ -183,7 +183,10 @@ def validate_main(args: argparse.Namespace) -> int:
     _positive("seeds", args.seeds, 1)
     data = load_fronts(args.fronts)
     if not args.no_noise:
-        repeats = [load_fronts(f) for f in args.noise] if args.noise else shipped_repeats()
+        if args.noise:
+            repeats = [load_fronts(f) for f in args.noise]
+        else:  # the shipped repeats are of the shipped search only
+            repeats = shipped_repeats() if args.fronts is None else []
         data["verdicts"] = with_noise(data.get("verdicts", []), [data, *repeats])
     s = dict(data["provenance"]["settings"])
     if args.quick:
