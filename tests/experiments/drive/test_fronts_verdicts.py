@@ -72,18 +72,12 @@ def test_each_rule_picks_the_least_objective_within_its_bounds():
         fronts.choose(rs, "best")
 
 
-def _studies(a_better: bool):
+def _studies(a_better: bool, chat_factor: float = 3.0):
+    """Two fronts, the bad one 3 times the good one's RMS and ``chat_factor`` its chattering."""
     good = [rec(i, 10 ** (-4 - i / 10), 10 ** (3 + i / 10), 0.1, settling=0.5) for i in range(8)]
-    bad = [
-        rec(
-            i,
-            3 * r["metrics"]["rms_steady_worst"],
-            3 * r["metrics"]["chattering_steady_worst"],
-            0.1,
-            settling=2.0,
-        )
-        for i, r in enumerate(good)
-    ]
+    bad = [rec(i, 3 * r["metrics"]["rms_steady_worst"],
+               chat_factor * r["metrics"]["chattering_steady_worst"], 0.1, settling=2.0)
+           for i, r in enumerate(good)]  # fmt: skip
     a, b = (good, bad) if a_better else (bad, good)
     return {"AFoFxNTSM": a, "ATDENTSM": b, "FoFxNTSM": b, "STA": b, "ComputedTorquePD": b}
 
@@ -94,17 +88,28 @@ def test_a_dominating_front_wins_every_claim_and_a_dominated_one_loses_it():
         assert {v["key"] for v in out} == {c.key for c in verdicts.CLAIMS}
         for v in out:
             assert v["verdict"] == want, v
-            assert v["robust"], v
             assert len(v["robustness"]) == len(verdicts.SETTINGS)
+        assert all(v["robust"] for v in out if a_better), out
+
+
+def test_the_budget_is_the_proposed_methods_start_trial_on_this_drive():
+    s = _studies(True, chat_factor=1.0)
+    c = verdicts.CLAIMS[0]  # rms_case2: RMS at AFoFxNTSM's start trial's chattering, saturation
+    bud = verdicts.budget_of(s, c)
+    assert bud == {"chattering_steady_worst": 1e3, "saturated_seconds_worst": 0.1}
+    v = verdicts.judge(s, c)
+    assert v.values["best_a"] == pytest.approx(1e-4)  # only its first point is within
+    assert v.values["best_b"] == pytest.approx(3e-4)
+    assert v.verdict == "reproduced"
 
 
 def test_the_mean_over_seeds_can_flip_a_verdict_and_the_robustness_says_so():
-    s = _studies(True)
+    s = _studies(True, chat_factor=1.0)
     for r in s["AFoFxNTSM"]:  # worse on average, better on the worst seed
         r["metrics"]["rms_steady_mean"] = 10 * r["metrics"]["rms_steady_worst"]
     v = verdicts.judge(s, verdicts.CLAIMS[0])
     assert v.verdict == "reproduced"
-    assert not v.robust and "mean over seeds" in v.robustness_summary()
+    assert not v.robust and "mean over seeds: not reproduced" in v.robustness_summary()
 
 
 def test_the_ideal_arm_column_reads_the_shipped_fronts():
@@ -180,17 +185,19 @@ def _data(studies):
 
 
 def test_a_ratio_within_the_search_noise_is_void_and_beyond_it_stands():
-    s = _studies(True)  # A better by a factor 3 at every budget
+    s = _studies(True, chat_factor=1.0)  # A 3 times better in RMS at its budget
     entries = verdicts.judge_all(s)
     same = verdicts.with_noise(entries, [_data(s), _data(s)])  # a repeat that moved nothing
-    assert all(e["verdict"] == "reproduced" and e["search_noise"] == 1.0 for e in same)
-    moved = _studies(True)
-    for r in moved["AFoFxNTSM"]:  # the repeat's AFoFxNTSM front is 50 times worse in RMS
-        r["metrics"]["rms_steady_worst"] *= 50
+    rms = next(e for e in same if e["key"] == "rms_case2")
+    assert rms["verdict"] == "reproduced" and rms["search_noise"] == 1.0
+    moved = _studies(True, chat_factor=1.0)
+    for r in moved["AFoFxNTSM"]:  # the repeat's AFoFxNTSM front is 5 times worse in RMS
+        r["metrics"]["rms_steady_worst"] *= 5
     out = verdicts.with_noise(entries, [_data(s), _data(moved)])
     rms = next(e for e in out if e["key"] == "rms_case2")
-    assert rms["search_noise"] == pytest.approx(50.0)
+    assert rms["search_noise"] == pytest.approx(5.0)
     assert rms["verdict"] == "within search noise"
     assert rms["verdict_before_noise"] == "reproduced"
+    # the chattering claim's budget is an RMS: the moved RMS changes which points are within
     chat = next(e for e in out if e["key"] == "chatter_case2")
-    assert chat["verdict"] == "reproduced"  # its fronts did not move in chattering at budget
+    assert chat["search_noise"] > 1.0

@@ -1,20 +1,24 @@
 """Verdicts on the real drive: the paper's Case 2 claims and the practitioner's comparisons.
 
-Each claim "A is better than B in X" is judged as the ideal arm's fronts are
-(:func:`fosmc.experiments.paper.verdicts.compare_fronts`): at every budget taken
-from either controller's feasible trials (the other two objectives of one of
-them, within 10 %), each controller's best X within it; A wins a budget if it
-is better by more than 10 %. The claim holds if A wins every shared budget,
-fails if B does, and otherwise depends on the budget.
+Each claim "A is better than B in X" is judged by the ideal arm's rule: each
+controller's best X among its feasible trials within a budget, and A must be
+better by more than 10 % (:func:`judge`). The budget is that of the proposed
+method's paper gains, as on the ideal arm, here measured on the real drive:
+AFoFxNTSM's start trial (the ``.paper()`` gains with the realism study's 50 Hz
+filtered difference), its worst-seed values of the other two objectives
+(chattering and time saturated for the RMS claim; RMS and time saturated for
+the chattering claim; chattering and time saturated for the convergence claim,
+which reads the worst seed's settling time), each + 10 %.
 
-On the real drive X and the budget are the search's worst-seed objectives
-(:data:`~fosmc.experiments.drive.trial.OBJECTIVES`; the convergence claim reads
-the worst seed's settling time at a budget of chattering and saturation).
-Every verdict is recomputed (:data:`SETTINGS`) with the first half of the
-trials, with the mean over seeds in place of the worst seed, and with a budget
-slack of 5 % and 20 %. Beside it stands the same rule on the ideal arm's shipped
-fair fronts (steady window; the budget there is the steady peak torque and
-chattering), so the table says which verdicts the real drive changes.
+Every verdict is recomputed (:data:`SETTINGS`) with the first half of the trials,
+with the mean over seeds in place of the worst seed, with a budget slack of 5 %
+and 20 %, at issue 25's reference row as the budget, and at every budget of the
+two searches (:func:`fosmc.experiments.paper.verdicts.compare_fronts`, with the
+share each controller wins). Beside it stands the same rule on the ideal arm's
+shipped fair fronts (steady window, the paper gains' budget there), so the table
+says which verdicts the real drive changes; :func:`with_noise` voids a ratio
+within the search noise, the move of each controller's best value at the budget
+between the search and its repeat with another seed.
 """
 
 from __future__ import annotations
@@ -27,8 +31,16 @@ import numpy as np
 
 from ..paper import fair
 from ..paper.search_noise import WITHIN_NOISE
-from ..paper.verdicts import NOT, REPRODUCED, Verdict, claim_from_outcome, compare_fronts
-from .fronts import feasible
+from ..paper.verdicts import (
+    NOT,
+    REPRODUCED,
+    Verdict,
+    best_within,
+    claim_from_outcome,
+    compare_fronts,
+    pairwise,
+)
+from .fronts import REFERENCE, feasible
 
 __all__ = ["CLAIMS", "SETTINGS", "DriveClaim", "judge", "judge_all", "noise_margin", "with_noise"]
 
@@ -127,13 +139,19 @@ def _claims() -> tuple[DriveClaim, ...]:
 
 
 CLAIMS = _claims()
-# setting -> (which trials, statistic, budget slack)
-SETTINGS: dict[str, tuple[str, str, float]] = {
-    "first half of the trials": ("half", "worst", 0.1),
-    "mean over seeds": ("all", "mean", 0.1),
-    "budget slack 5 %": ("all", "worst", 0.05),
-    "budget slack 20 %": ("all", "worst", 0.2),
+BUDGET_TOL = 0.1  # the budget's slack, relative
+TIE = 0.1  # two best values within this factor are a tie (not reproduced)
+# setting -> (which trials, statistic, budget slack, which budget)
+SETTINGS: dict[str, tuple[str, str, float, str]] = {
+    "first half of the trials": ("half", "worst", BUDGET_TOL, "paper"),
+    "mean over seeds": ("all", "mean", BUDGET_TOL, "paper"),
+    "budget slack 5 %": ("all", "worst", 0.05, "paper"),
+    "budget slack 20 %": ("all", "worst", 0.2, "paper"),
+    "the reference row's budget": ("all", "worst", BUDGET_TOL, "reference"),
+    "every budget of the two searches": ("all", "worst", BUDGET_TOL, "every"),
 }
+_REF = {"rms_steady": REFERENCE["rms_steady"], "chattering_steady": REFERENCE["chattering_steady"],
+        "saturated_seconds": REFERENCE["saturated_seconds"]}  # fmt: skip
 
 
 def _matrix(records: list[dict], cols: list[str]) -> np.ndarray:
@@ -141,39 +159,88 @@ def _matrix(records: list[dict], cols: list[str]) -> np.ndarray:
     return np.array(rows, dtype=float).reshape(-1, len(cols))
 
 
-def _compare(
-    studies: dict[str, list[dict]], c: DriveClaim, which: str, stat: str, tol: float
-) -> tuple[str, str, dict]:
-    cols = [f"{k}_{stat}" for k in (c.target, *_BUDGET[c.target])]
+def budget_of(studies: dict[str, list[dict]], c: DriveClaim, stat: str = "worst",
+              which: str = "paper") -> dict[str, float]:  # fmt: skip
+    """The budget of a claim: the proposed method's paper gains on the real drive, or the reference.
+
+    Parameters
+    ----------
+    studies : dict
+        Controller -> its trial records; the first record of the proposed method's
+        study is its start trial, the paper's gains with the realism study's estimator.
+    c : DriveClaim
+        The claim.
+    stat : {"worst", "mean"}
+        The statistic over the seeds.
+    which : {"paper", "reference"}
+        The paper gains' values, or issue 25's reference row (:data:`~.fronts.REFERENCE`).
+
+    Returns
+    -------
+    dict
+        Budget column -> its bound (before the slack).
+    """
+    if which == "reference":
+        return {f"{k}_{stat}": _REF[k] for k in _BUDGET[c.target]}
+    m = studies["AFoFxNTSM"][0]["metrics"]
+    return {f"{k}_{stat}": float(m[f"{k}_{stat}"]) for k in _BUDGET[c.target]}
+
+
+def best_at(records: list[dict], target: str, budget: dict[str, float], tol: float) -> float:
+    """The least ``target`` among the feasible records within ``budget`` (inf if none).
+
+    Parameters
+    ----------
+    records : list of dict
+        Trial records.
+    target : str
+        The metric minimised, e.g. ``"rms_steady_worst"``.
+    budget : dict
+        Metric -> bound; a record is within if each is <= bound (1 + tol).
+    tol : float
+        The slack.
+
+    Returns
+    -------
+    float
+    """
+    cols = [target, *budget]
+    return best_within(_matrix(records, cols), 0, np.array(list(budget.values())),
+                       tuple(range(1, len(cols))), tol)  # fmt: skip
+
+
+def _compare(studies: dict[str, list[dict]], c: DriveClaim, which: str, stat: str, tol: float,
+             budget: str) -> tuple[str, str, dict]:  # fmt: skip
     pick = (lambda r: r[: len(r) // 2]) if which == "half" else (lambda r: r)
-    cmp = compare_fronts(
-        _matrix(pick(studies[c.a]), cols),
-        _matrix(pick(studies[c.b]), cols),
-        0,
-        (1, 2),
-        tol=tol,
-        tie=0.1,
-    )
-    verdict = claim_from_outcome(cmp.outcome)
-    measured = (
-        f"{c.a} better at {cmp.a_wins}, {c.b} at {cmp.b_wins}, tied at {cmp.ties} of "
-        f"{cmp.n_budgets} budgets; {c.b}/{c.a} ratio {cmp.ratio_min:.3g}–"
-        f"{cmp.ratio_max:.3g}"
-    )
-    values = {
-        "outcome": cmp.outcome,
-        "n_budgets": cmp.n_budgets,
-        "a_wins": cmp.a_wins,
-        "b_wins": cmp.b_wins,
-        "ties": cmp.ties,
-        "ratio_min": cmp.ratio_min,
-        "ratio_max": cmp.ratio_max,
-    }
-    return verdict, measured, values
+    ra, rb = pick(studies[c.a]), pick(studies[c.b])
+    target = f"{c.target}_{stat}"
+    if budget == "every":
+        cols = [target, *(f"{k}_{stat}" for k in _BUDGET[c.target])]
+        cmp = compare_fronts(_matrix(ra, cols), _matrix(rb, cols), 0, (1, 2), tol=tol, tie=TIE)
+        share = cmp.a_wins / cmp.n_budgets if cmp.n_budgets else math.nan
+        measured = (f"{c.a} better at {cmp.a_wins} ({share:.0%}), {c.b} at {cmp.b_wins}, tied "
+                    f"at {cmp.ties} of {cmp.n_budgets} budgets; {c.b}/{c.a} "
+                    f"{cmp.ratio_min:.3g}–{cmp.ratio_max:.3g}")  # fmt: skip
+        return claim_from_outcome(cmp.outcome), measured, {"outcome": cmp.outcome}
+    bud = budget_of(studies, c, stat, budget)
+    a, b = best_at(ra, target, bud, tol), best_at(rb, target, bud, tol)
+    if not math.isfinite(a):
+        verdict = NOT if math.isfinite(b) else "not decidable (no point of either within it)"
+    else:
+        verdict = pairwise(a, b, TIE) if math.isfinite(b) else REPRODUCED
+    measured = f"{c.a} {_f(a)} against {c.b} {_f(b)} ({c.target}, {stat} seed)"
+    return verdict, measured, {"best_a": a, "best_b": b, "budget": bud}
+
+
+def _f(x: float) -> str:
+    return "none within the budget" if not math.isfinite(x) else f"{x:.3g}"
 
 
 def ideal_verdict(c: DriveClaim) -> str | None:
-    """The same rule on the ideal arm's shipped Case 2 fair fronts (every trial on a front).
+    """The same rule on the ideal arm: its shipped Case 2 fronts at its paper gains' budget.
+
+    The steady window; the budget is the steady metrics of AFoFxNTSM's ``.paper()``
+    trial there (its peak torque and chattering, or RMS and peak torque), within 10 %.
 
     Parameters
     ----------
@@ -189,18 +256,44 @@ def ideal_verdict(c: DriveClaim) -> str | None:
         return None
     data = fair.load_fair(2)
     target, budget = c.ideal
+    paper = data["paper"]["AFoFxNTSM"]["metrics"]
+    bud = {k: float(paper[k]) for k in budget}
+    pts = {n: [r for r in data["fronts"][n] if fair.feasible(r)] for n in (c.a, c.b)}
+    a, b = (best_at_ideal(pts[n], target, bud) for n in (c.a, c.b))
+    if not math.isfinite(a):
+        return NOT if math.isfinite(b) else "not decidable (no point of either within it)"
+    return pairwise(a, b, TIE) if math.isfinite(b) else REPRODUCED
+
+
+def best_at_ideal(records: list[dict], target: str, budget: dict[str, float]) -> float:
+    """:func:`best_at` on ideal-arm fair records (their metrics, no statistic over seeds).
+
+    Parameters
+    ----------
+    records : list of dict
+        Feasible fair-search records.
+    target : str
+        The metric minimised.
+    budget : dict
+        Metric -> bound.
+
+    Returns
+    -------
+    float
+    """
     cols = [target, *budget]
-
-    def mat(name: str) -> np.ndarray:
-        pts = [r for r in data["fronts"][name] if fair.feasible(r)]
-        return np.array([[float(r["metrics"][k]) for k in cols] for r in pts]).reshape(-1, 3)
-
-    cmp = compare_fronts(mat(c.a), mat(c.b), 0, (1, 2), tol=0.1, tie=0.1)
-    return claim_from_outcome(cmp.outcome)
+    m = np.array([[float(r["metrics"][k]) for k in cols] for r in records]).reshape(-1, len(cols))
+    return best_within(m, 0, np.array(list(budget.values())), tuple(range(1, len(cols))),
+                       BUDGET_TOL)  # fmt: skip
 
 
 def judge(studies: dict[str, list[dict]], c: DriveClaim) -> Verdict:
     """One claim's verdict on the real drive, with its robustness.
+
+    The rule of the ideal arm: each controller's best ``target`` (worst seed)
+    among its feasible trials within the budget of the proposed method's paper
+    gains on the real drive (:func:`budget_of`, 10 % slack); A's must be lower by
+    more than 10 %. Recomputed under :data:`SETTINGS`.
 
     Parameters
     ----------
@@ -212,24 +305,17 @@ def judge(studies: dict[str, list[dict]], c: DriveClaim) -> Verdict:
     Returns
     -------
     Verdict
-        ``values`` holds the comparison and ``ideal_arm`` (the same rule on the
-        ideal arm's fronts, or None).
+        ``values`` holds ``best_a``, ``best_b``, the ``budget``, ``ideal_arm`` (the same
+        rule on the ideal arm's fronts, or None), ``a`` and ``b``.
     """
-    verdict, measured, values = _compare(studies, c, "all", "worst", 0.1)
-    rule = (
-        f"{c.target} (worst of the seeds) at equal budgets of "
-        f"{' and '.join(_BUDGET[c.target])}, each within 10 %, over every feasible trial"
-    )
-    v = Verdict(
-        c.key,
-        c.claim,
-        rule,
-        measured,
-        verdict,
-        values | {"ideal_arm": ideal_verdict(c), "a": c.a, "b": c.b},
-    )
-    for setting, (which, stat, tol) in SETTINGS.items():
-        sv, sm, _ = _compare(studies, c, which, stat, tol)
+    verdict, measured, values = _compare(studies, c, "all", "worst", BUDGET_TOL, "paper")
+    bud = ", ".join(f"{k} <= {v:.3g}" for k, v in values["budget"].items())
+    rule = (f"least {c.target} (worst seed) of each within the budget of AFoFxNTSM's paper "
+            f"gains on this drive ({bud}, +10 %); lower by more than 10 %")  # fmt: skip
+    v = Verdict(c.key, c.claim, rule, measured, verdict,
+                values | {"ideal_arm": ideal_verdict(c), "a": c.a, "b": c.b})  # fmt: skip
+    for setting, (which, stat, tol, budget) in SETTINGS.items():
+        sv, sm, _ = _compare(studies, c, which, stat, tol, budget)
         v.robustness.append({"setting": setting, "verdict": sv, "measured": sm})
     return v
 
@@ -240,62 +326,60 @@ def judge_all(studies: dict[str, list[dict]]) -> list[dict[str, Any]]:
     Parameters
     ----------
     studies : dict
-        Controller -> its trial records.
+        Controller -> its trial records (the proposed method's among them: its start
+        trial sets the budget).
 
     Returns
     -------
     list of dict
     """
+    if "AFoFxNTSM" not in studies:
+        return []
     return [judge(studies, c).to_json() for c in CLAIMS if c.a in studies and c.b in studies]
 
 
-def _front_move(a: list[dict], b: list[dict], target: str) -> float:
-    """How far one controller's best ``target`` moved between two point sets, at equal budgets."""
-    cols = [f"{k}_worst" for k in (target, *_BUDGET[target])]
-    cmp = compare_fronts(_matrix(a, cols), _matrix(b, cols), 0, (1, 2), tol=0.1, tie=0.0)
-    if cmp.n_budgets == 0 or not np.isfinite(cmp.ratio_min):
-        return math.inf
-    return float(max(cmp.ratio_max, 1.0 / cmp.ratio_min, 1.0))
-
-
-def noise_margin(runs: list[dict], name: str, target: str) -> float:
-    """The factor by which ``name``'s front moved in ``target`` between searches, >= 1.
+def noise_margin(runs: list[dict], name: str, target: str, budget: dict[str, float]) -> float:
+    """The factor by which ``name``'s best ``target`` at ``budget`` moved between searches, >= 1.
 
     Parameters
     ----------
     runs : list of dict
-        Two or more searches' data (``drive_fronts.json``), or one; each
-        contributes its front, and the first one also its front after half the
-        trials (``front_half_points``, where kept).
+        Two or more searches' data (``drive_fronts.json``): the search and its
+        repeats with other seeds. Each gives its front.
     name : str
         The controller.
     target : str
-        The metric (``rms_steady``, ``chattering_steady``; ``settling`` is no
-        objective of the fronts and gets the largest margin of the other two).
+        The metric (``rms_steady``, ``chattering_steady`` or ``settling``; the fronts
+        keep every metric of their points, so a front's best settling within the
+        budget is read too).
+    budget : dict
+        The claim's budget (worst-seed metric -> bound).
 
     Returns
     -------
     float
-        The largest move, over every pair of searches, of the best ``target`` at
-        a shared budget (1: no move; inf: no shared budget).
+        The largest movement max(x/y, y/x) over every pair of searches (1: none;
+        inf: a point within the budget in one search and none in another).
     """
-    if target == "settling":
-        return max(noise_margin(runs, name, t) for t in ("rms_steady", "chattering_steady"))
-    sets = [d["controllers"][name]["front"] for d in runs if name in d["controllers"]]
-    moves = [
-        _front_move(sets[i], sets[j], target)
-        for i in range(len(sets))
-        for j in range(i + 1, len(sets))
-    ]
+    best = [best_at(d["controllers"][name]["front"], f"{target}_worst", budget, BUDGET_TOL)
+            for d in runs if name in d["controllers"]]  # fmt: skip
+    moves = []
+    for i in range(len(best)):
+        for j in range(i + 1, len(best)):
+            x, y = best[i], best[j]
+            if math.isfinite(x) and math.isfinite(y) and x > 0 and y > 0:
+                moves.append(max(x / y, y / x))
+            elif math.isfinite(x) != math.isfinite(y):
+                moves.append(math.inf)
     return max(moves, default=1.0)
 
 
 def with_noise(entries: list[dict], runs: list[dict]) -> list[dict]:
     """The verdicts with their search-noise margins: a ratio within the margin is void.
 
-    A verdict "reproduced" whose largest ratio (B over A) is within the larger
-    margin of the two controllers, or "not reproduced" whose smallest is within
-    it, becomes :data:`~fosmc.experiments.paper.search_noise.WITHIN_NOISE`.
+    A verdict "reproduced" or "not reproduced" whose ratio of the two best values
+    (the larger over the smaller) is within the larger margin of the two
+    controllers becomes :data:`~fosmc.experiments.paper.search_noise.WITHIN_NOISE`.
 
     Parameters
     ----------
@@ -313,16 +397,13 @@ def with_noise(entries: list[dict], runs: list[dict]) -> list[dict]:
     out = []
     for e in entries:
         c = next(x for x in CLAIMS if x.key == e["key"])
-        margin = max(noise_margin(runs, c.a, c.target), noise_margin(runs, c.b, c.target))
-        e = dict(e) | {"search_noise": margin}
         v = e["values"]
-        if len(runs) > 1 and v["n_budgets"]:
-            strongest = v["ratio_max"] if e["verdict"] == REPRODUCED else 1.0 / v["ratio_min"]
-            if (
-                e["verdict"] in (REPRODUCED, NOT)
-                and v["outcome"] in ("a", "b")
-                and (strongest <= margin)
-            ):
+        margin = max(noise_margin(runs, n, c.target, v["budget"]) for n in (c.a, c.b))
+        e = dict(e) | {"search_noise": margin}
+        a, b = v["best_a"], v["best_b"]
+        if len(runs) > 1 and e["verdict"] in (REPRODUCED, NOT) and all(
+                math.isfinite(x) and x > 0 for x in (a, b)):  # fmt: skip
+            if max(a / b, b / a) <= margin:
                 e["verdict_before_noise"] = e["verdict"]
                 e["verdict"] = WITHIN_NOISE
         out.append(e)
