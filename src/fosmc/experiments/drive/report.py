@@ -11,6 +11,7 @@ import math
 from typing import Any
 
 from ..realism import conditions as cd
+from ..realism.sources import TORQUE_LIMITS
 from .fronts import REFERENCE, RULES
 from .heldout import VARIANTS
 from .recommend import config_key, describe, recommend, remedy
@@ -52,6 +53,46 @@ def _cell(r: dict | None) -> str:
         f"{r['rms_steady_mean']:.3g} / {r['chattering_steady_mean']:.3g} / "
         f"{r['saturated_seconds_mean']:.3g}"
     )
+
+
+def _heldout_notes(rows: list[dict], configs: list[str]) -> list[str]:
+    """What the held-out table says across conditions: where all fail, and the steadiest."""
+    idx = _heldout_index(rows)
+    out = []
+    failed = [v for v in VARIANTS[1:]
+              if all(idx.get((k, v.key), {}).get("status") != "ok" for k in configs)]  # fmt: skip
+    if any(v.key == "dist_x5" for v in failed):
+        rs = [idx[(k, "dist_x5")] for k in configs if (k, "dist_x5") in idx]
+        n = max(r.get("n_diverged", 0) for r in rs)
+        fewer = [f"{r['config']} ({r.get('n_diverged', 0)} of {n})" for r in rs
+                 if r.get("n_diverged", 0) < n]  # fmt: skip
+        t = min(r.get("t_diverged_first", math.inf) for r in rs)
+        peak = 5 * 20.5
+        speed = math.asin(TORQUE_LIMITS[0] / peak)
+        out.append(
+            "- Under τ_f, τ_d ×5 every configuration diverges on every seed"
+            + (f" but {', '.join(fewer)}" if fewer else "")
+            + f", the first at {t:.3g} s: joint 1's τ_d = 5 × 20.5 sin(q̇1) N m pushes the way "
+            f"the joint moves and reaches its torque limit, {TORQUE_LIMITS[0]:.1f} N m, at "
+            f"q̇1 = asin({TORQUE_LIMITS[0]:.1f} / {peak:.1f}) = {speed:.2f} rad/s; once the "
+            "joint moves faster, the drive cannot stop it.")  # fmt: skip
+    others = [v for v in VARIANTS[1:] if v not in failed]
+    worst = {}
+    for k in configs:
+        base = idx.get((k, "tuned"))
+        rs = [idx.get((k, v.key)) for v in others]
+        if base is None or base["status"] != "ok" or any(r is None or r["status"] != "ok"
+                                                         for r in rs):  # fmt: skip
+            continue
+        worst[k] = max(r["rms_steady_mean"] / base["rms_steady_mean"] for r in rs)
+    if worst:
+        order = sorted(worst, key=worst.get)
+        out.append(
+            f"- Over the other conditions ({', '.join(v.label for v in others)}), the steadiest "
+            f"configuration is {order[0]} (its RMS at most × {worst[order[0]]:.3g} its tuned "
+            f"one), then {', '.join(f'{k} (× {worst[k]:.3g})' for k in order[1:4])}; the "
+            f"least steady is {order[-1]} (× {worst[order[-1]]:.3g}).")  # fmt: skip
+    return out
 
 
 def _configs(rows: list[dict]) -> list[str]:
@@ -231,17 +272,24 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
                     f"× {r['chattering_steady_mean'] / base['chattering_steady_mean']:.3g}"
                 )
         L.append(f"| {k} | " + " | ".join(cells) + " |")
+    L += ["", *_heldout_notes(heldout, configs)]
     L += [
         "",
         "## Verdicts on the real drive",
         "",
-        "The same rule on both drives: at every budget of either controller's trials, "
-        "each one's best value within it (10 % slack; ties within 10 %). The ideal arm's "
-        "column applies it to the shipped fair fronts (steady window); the findings page's "
-        "verdicts read the paper's own budget and window. The search noise is the largest "
-        "factor by which either controller's front moved, at a shared budget, between the "
-        "search and its repeat with another seed (its sampler's and its Monte Carlo "
-        "seeds): a ratio within it is the search's, not the controllers'.",
+        "The rule of the ideal arm: each controller's best value among its feasible trials "
+        "within the budget of AFoFxNTSM's paper gains, here on the real drive (its start "
+        "trial: the paper's gains with the 50 Hz filtered difference; the other two "
+        "objectives' worst-seed values, + 10 %); the claim holds if A's is lower by more "
+        "than 10 %. The ideal arm's column applies the same rule to the shipped fair fronts "
+        "(steady window, the paper gains' budget there); the findings page's verdicts read "
+        "the paper's own window. The search noise is the factor by which either "
+        "controller's best value at that budget moved between the search and its repeat "
+        "with another seed (its samplers' and its Monte Carlo seeds): a ratio within it is "
+        "the search's, not the controllers'. The robustness recomputes each verdict with "
+        "half the trials, the mean over seeds, a slack of 5 % and 20 %, issue 25's "
+        "reference row as the budget, and at every budget of the two searches (the share "
+        "each controller wins).",
         "",
         "| claim | real drive | ideal arm (same rule) | changed | measured | search noise "
         "| robustness |",
