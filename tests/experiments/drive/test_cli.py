@@ -96,3 +96,15 @@ def test_a_dask_cluster_finds_the_fronts_of_a_pool(tmp_path):
         assert r.returncode == 0, r.stderr
         fronts_of[where] = json.loads((out / "drive_fronts.json").read_text())["controllers"]
     assert fronts_of["local"] == fronts_of["serial"]
+
+
+def test_every_option_of_drive_tune_reaches_the_settings():
+    from fosmc.cli import build_parser
+    from fosmc.experiments.drive.cli import settings
+
+    args = build_parser().parse_args(["drive", "tune", "--trials", "7", "--seeds", "3",
+                                      "--population", "4", "--seed", "5"])  # fmt: skip
+    st = settings(args)
+    assert (st.trials, st.seeds, st.population, st.seed) == (7, 3, 4, 5)
+    quick = settings(build_parser().parse_args(["drive", "tune", "--quick", "--seed", "2"]))
+    assert (quick.trials, quick.seed, quick.horizon) == (12, 2, 3.0)

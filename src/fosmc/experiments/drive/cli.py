@@ -12,8 +12,9 @@ import shlex
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
-__all__ = ["add_parser", "tune_main", "validate_main"]
+__all__ = ["add_parser", "settings", "tune_main", "validate_main"]
 
 QUICK = {"trials": 12, "population": 5, "seeds": 2, "horizon": 3.0}
 
@@ -92,6 +93,27 @@ def _positive(name: str, v: int | None, lo: int) -> None:
         raise ValueError(f"--{name} must be >= {lo}, got {v}")
 
 
+def settings(args: argparse.Namespace) -> Any:
+    """The search's settings of ``fosmc drive tune``'s arguments.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        As parsed (``quick``, ``trials``, ``seeds``, ``population``, ``seed``).
+
+    Returns
+    -------
+    DriveSettings
+        The defaults (or :data:`QUICK`'s), with each option given in their place.
+    """
+    from .trial import DriveSettings
+
+    changes = dict(QUICK) if args.quick else {}
+    changes |= {k: getattr(args, k) for k in ("trials", "seeds", "population", "seed")
+                if getattr(args, k) is not None}  # fmt: skip
+    return DriveSettings(**changes)
+
+
 def tune_main(args: argparse.Namespace) -> int:
     """Run ``fosmc drive tune``: write ``drive_fronts.json`` into ``--out``.
 
@@ -110,7 +132,6 @@ def tune_main(args: argparse.Namespace) -> int:
     from . import space as sp
     from .study import run_search
     from .summary import summarize
-    from .trial import DriveSettings
     from .verdicts import judge_all
 
     for k, lo in (("trials", 2), ("seeds", 1), ("population", 2), ("workers", 1), ("seed", 0)):
@@ -118,13 +139,7 @@ def tune_main(args: argparse.Namespace) -> int:
     names = tuple(args.controllers or sp.CONTROLLERS)
     for n in names:
         sp.space(n)
-    changes = dict(QUICK) if args.quick else {}
-    changes |= {
-        k: getattr(args, k)
-        for k in ("trials", "seeds", "population")
-        if getattr(args, k) is not None
-    }
-    st = DriveSettings(**changes)
+    st = settings(args)
     out = Path(args.out)
     check_study_folder(out, "drive-search", restart=args.restart)
     check_output_dir(str(out), "--out")

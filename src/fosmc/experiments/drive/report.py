@@ -235,7 +235,15 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
             f"{c['convergence']['relative']:.1%} | "
             f"{e['difference']}/{e['levant']}/{e['kalman']} | {sm} | {tm} | {bs} |"
         )
-    L += ["", "![fronts](figures/drive_fronts.png)", ""]
+    L += [
+        "",
+        "Each controller's front, worst seed: steady RMS against steady chattering, coloured "
+        "by the time saturated; the star is the reference row, the dashed line 10 times "
+        "less chattering than it.",
+        "",
+        "![fronts](figures/drive_fronts.png)",
+        "",
+    ]
     configs = sorted(
         {r["config"] for r in heldout}, key=lambda k: [r["config"] for r in heldout].index(k)
     )
