@@ -5,8 +5,9 @@ from __future__ import annotations
 import math
 
 from .fronts import RULES
+from .heldout import VARIANTS
 
-__all__ = ["config_key", "describe", "recommend", "remedy"]
+__all__ = ["config_key", "describe", "heldout_index", "recommend", "remedy", "steadiest"]
 
 
 def describe(name: str, params: dict) -> tuple[str, str]:
@@ -31,7 +32,7 @@ def describe(name: str, params: dict) -> tuple[str, str]:
         "kalman": f"Kalman, S = {params.get('est_process', 0):.3g} rad²/s⁵",
     }[kind]
     gains = ", ".join(
-        f"{k} = {v:.4g}" for k, v in params.items() if k != "estimator" and not k.startswith("est_")
+        f"{k} = {v:.6g}" for k, v in params.items() if k != "estimator" and not k.startswith("est_")
     )
     return est, gains
 
@@ -104,3 +105,52 @@ def config_key(rows: list[dict], name: str, rule: str) -> str | None:
         if head == name and rule in rules.split("+"):
             return r["config"]
     return None
+
+
+def heldout_index(rows: list[dict]) -> dict[tuple[str, str], dict]:
+    """The held-out rows by (configuration, variant).
+
+    Parameters
+    ----------
+    rows : list of dict
+        The held-out rows.
+
+    Returns
+    -------
+    dict
+    """
+    return {(r["config"], r["variant"]): r for r in rows}
+
+
+def steadiest(rows: list[dict], configs: list[str]) -> tuple[list[tuple[str, float]], list]:
+    """The configurations by their worst loss of RMS over the held-out conditions.
+
+    The conditions in which every configuration diverges on some seed are left out;
+    a configuration that diverges in another is left out too.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The held-out rows.
+    configs : list of str
+        The configurations.
+
+    Returns
+    -------
+    (list of (str, float), list of Variant)
+        (configuration, largest held-out mean RMS over its tuned one), steadiest first;
+        and the conditions counted.
+    """
+    idx = heldout_index(rows)
+    failed = [v for v in VARIANTS[1:]
+              if all(idx.get((k, v.key), {}).get("status") != "ok" for k in configs)]  # fmt: skip
+    others = [v for v in VARIANTS[1:] if v not in failed]
+    worst = {}
+    for k in configs:
+        base = idx.get((k, "tuned"))
+        rs = [idx.get((k, v.key)) for v in others]
+        if base is None or base["status"] != "ok" or any(r is None or r["status"] != "ok"
+                                                         for r in rs):  # fmt: skip
+            continue
+        worst[k] = max(r["rms_steady_mean"] / base["rms_steady_mean"] for r in rs)
+    return sorted(worst.items(), key=lambda kv: kv[1]), others

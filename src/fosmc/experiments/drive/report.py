@@ -14,7 +14,7 @@ from ..realism import conditions as cd
 from ..realism.sources import TORQUE_LIMITS
 from .fronts import REFERENCE, RULES
 from .heldout import VARIANTS
-from .recommend import config_key, describe, recommend, remedy
+from .recommend import config_key, describe, heldout_index, recommend, remedy, steadiest
 
 __all__ = ["CONVERGED", "page"]
 
@@ -27,10 +27,6 @@ def _g(x: Any) -> str:
     if isinstance(x, float) and not math.isfinite(x):
         return "∞" if x > 0 else "NaN"
     return f"{x:.3g}" if isinstance(x, float) else str(x)
-
-
-def _heldout_index(rows: list[dict]) -> dict[tuple[str, str], dict]:
-    return {(r["config"], r["variant"]): r for r in rows}
 
 
 def _meets(r: dict | None) -> bool:
@@ -57,7 +53,7 @@ def _cell(r: dict | None) -> str:
 
 def _heldout_notes(rows: list[dict], configs: list[str]) -> list[str]:
     """What the held-out table says across conditions: where all fail, and the steadiest."""
-    idx = _heldout_index(rows)
+    idx = heldout_index(rows)
     out = []
     failed = [v for v in VARIANTS[1:]
               if all(idx.get((k, v.key), {}).get("status") != "ok" for k in configs)]  # fmt: skip
@@ -76,23 +72,26 @@ def _heldout_notes(rows: list[dict], configs: list[str]) -> list[str]:
             f"the joint moves and reaches its torque limit, {TORQUE_LIMITS[0]:.1f} N m, at "
             f"q̇1 = asin({TORQUE_LIMITS[0]:.1f} / {peak:.1f}) = {speed:.2f} rad/s; once the "
             "joint moves faster, the drive cannot stop it.")  # fmt: skip
-    others = [v for v in VARIANTS[1:] if v not in failed]
-    worst = {}
-    for k in configs:
-        base = idx.get((k, "tuned"))
-        rs = [idx.get((k, v.key)) for v in others]
-        if base is None or base["status"] != "ok" or any(r is None or r["status"] != "ok"
-                                                         for r in rs):  # fmt: skip
-            continue
-        worst[k] = max(r["rms_steady_mean"] / base["rms_steady_mean"] for r in rs)
-    if worst:
-        order = sorted(worst, key=worst.get)
+    ranked, others = steadiest(rows, configs)
+    if ranked:
+        (k0, w0), rest, (kl, wl) = ranked[0], ranked[1:4], ranked[-1]
         out.append(
             f"- Over the other conditions ({', '.join(v.label for v in others)}), the steadiest "
-            f"configuration is {order[0]} (its RMS at most × {worst[order[0]]:.3g} its tuned "
-            f"one), then {', '.join(f'{k} (× {worst[k]:.3g})' for k in order[1:4])}; the "
-            f"least steady is {order[-1]} (× {worst[order[-1]]:.3g}).")  # fmt: skip
+            f"configuration is {k0} (its RMS at most × {w0:.3g} its tuned one), then "
+            f"{', '.join(f'{k} (× {w:.3g})' for k, w in rest)}; the least steady is {kl} "
+            f"(× {wl:.3g}).")  # fmt: skip
     return out
+
+
+def _target_growth(ranked: list[tuple[str, float]], met: list[str]) -> str:
+    grown = ", ".join(f"× {w:.3g} ({k})" for k, w in ranked if k in met)
+    return f"The configurations that meet the target grow {grown}." if grown else ""
+
+
+def _minutes(seconds: float | None) -> str:
+    if seconds is None:
+        return "time not recorded"
+    return f"{seconds:.0f} s ({seconds / 60:.0f} min)"
 
 
 def _configs(rows: list[dict]) -> list[str]:
@@ -124,11 +123,15 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
     prov = data["provenance"]
     st = prov["settings"]
     cond = cd.condition(st["condition"])
-    idx = _heldout_index(heldout)
+    idx = heldout_index(heldout)
     L: list[str] = ["# What to deploy on a real PUMA 560", ""]
     L += [
-        f"The drive: {cond.describe()} (Case 2's reference and disturbance; "
-        f"`fosmc realism`'s `{cond.key}` condition).",
+        "The drive: "
+        + cond.describe().replace(
+            f"q̇ = difference low-passed at {cond.cutoff:g} Hz",
+            "q̇ (and q̈) from the estimator searched",
+        )
+        + f" (Case 2's reference and disturbance; `fosmc realism`'s `{cond.key}` condition).",
         "",
         f"The search: every controller tuned by the same NSGA-II search (population "
         f"{st['population']}), {st['trials']} trials each, over its gains, its chattering "
@@ -138,8 +141,8 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
         f"steady RMS error (rad), steady chattering (N m/s) and time in saturation over the "
         f"run (s). Every trial's start-up chattering is bounded by "
         f"{data['bound']:.3g} N m/s (1.1 times the paper's AFoFxNTSM on the same seeds). "
-        f"Searched by `{prov['command']}` on {prov['date']} in "
-        f"{_g(prov.get('wall_seconds'))} s on this machine's 2 cores.",
+        f"Searched by `{prov['command']}` on {prov['date']}: {_minutes(prov.get('wall_seconds'))} "
+        "on this machine's 2 cores.",
         "",
     ]
     ref = REFERENCE
@@ -152,17 +155,19 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
         "seeds (none of the search's), as steady RMS (rad) / steady chattering (N m/s) / "
         "time saturated (s).",
         "",
-        "| objective | controller | estimator | gains and remedy | search (worst seed) | "
+        "| objective | controller | estimator and remedy | search (worst seed) | "
         "held-out (mean) | held-out worst seed |",
-        "|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|",
     ]
     rec = recommend(data)
+    gains_lines = []
     for rule, pick in rec.items():
         if pick is None:
-            L.append(f"| {RULES[rule][0]} | none: no front point meets the bounds | | | | | |")
+            L.append(f"| {RULES[rule][0]} | none: no front point meets the bounds | | | | |")
             continue
         name, r = pick
-        est, gains = describe(name, r["params"])
+        _, gains = describe(name, r["params"])
+        gains_lines.append(f"- {RULES[rule][0]}: {name} (trial {r['trial']}), {gains}.")
         m = r["metrics"]
         h = idx.get((config_key(heldout, name, rule) or "", "tuned"))
         worst = (
@@ -174,11 +179,20 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
             )
         )
         L.append(
-            f"| {RULES[rule][0]} | {name} | {est} | {gains} | {m['rms_steady_worst']:.3g} / "
+            f"| {RULES[rule][0]} | {name} | {remedy(name, r['params'])} | "
+            f"{m['rms_steady_worst']:.3g} / "
             f"{m['chattering_steady_worst']:.3g} / {m['saturated_seconds_worst']:.3g} | "
             f"{_cell(h)} | {worst} |"
         )
+    if gains_lines:
+        L += [
+            "",
+            "Their gains (the searched ones; every other is the law's default):",
+            "",
+            *gains_lines,
+        ]
     met = [k for k in _configs(heldout) if _meets(idx.get((k, "tuned")))]
+    ranked, _ = steadiest(heldout, _configs(heldout))
     L += [
         "",
         "### The issue's target",
@@ -195,6 +209,14 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
             "that chattering on its front."
         ),
     ]
+    if ranked:
+        k0, w0 = ranked[0]
+        h0 = idx[(k0, "tuned")]
+        L += ["", "### Away from the tuning", "",
+              f"A configuration is only as good as its worst condition. Over the held-out "
+              f"conditions (below), the steadiest is {k0}: its RMS grows at most × {w0:.3g} "
+              f"(as tuned, on fresh seeds: {_cell(h0)}). "
+              + _target_growth(ranked, met)]  # fmt: skip
     conv = {n: c["convergence"]["relative"] for n, c in data["controllers"].items()}
     loose = [f"{n} {v:.0%}" for n, v in conv.items() if not v < CONVERGED]
     L += [
@@ -334,7 +356,7 @@ def page(data: dict, heldout: list[dict], seeds: int, command: str) -> str:
         "",
         "## Reproduce",
         "",
-        f"- the fronts: `{prov['command']}` (about {_g(prov.get('wall_seconds'))} s on 2 "
+        f"- the fronts: `{prov['command']}` ({_minutes(prov.get('wall_seconds'))} on 2 "
         "cores; `--scheduler tcp://HOST:PORT` runs the same studies on a Dask cluster, with "
         "identical fronts for identical seeds);",
         f"- the held-out validation and this page: `{command}`.",
