@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from fosmc.experiments.drive import fronts, summary, verdicts
+from fosmc.experiments.drive import fronts, noise, summary, verdicts
 from fosmc.experiments.drive.trial import OBJECTIVES
 
 
@@ -187,13 +187,13 @@ def _data(studies):
 def test_a_ratio_within_the_search_noise_is_void_and_beyond_it_stands():
     s = _studies(True, chat_factor=1.0)  # A 3 times better in RMS at its budget
     entries = verdicts.judge_all(s)
-    same = verdicts.with_noise(entries, [_data(s), _data(s)])  # a repeat that moved nothing
+    same = noise.with_noise(entries, [_data(s), _data(s)])  # a repeat that moved nothing
     rms = next(e for e in same if e["key"] == "rms_case2")
     assert rms["verdict"] == "reproduced" and rms["search_noise"] == 1.0
     moved = _studies(True, chat_factor=1.0)
     for r in moved["AFoFxNTSM"]:  # the repeat's AFoFxNTSM front is 5 times worse in RMS
         r["metrics"]["rms_steady_worst"] *= 5
-    out = verdicts.with_noise(entries, [_data(s), _data(moved)])
+    out = noise.with_noise(entries, [_data(s), _data(moved)])
     rms = next(e for e in out if e["key"] == "rms_case2")
     assert rms["search_noise"] == pytest.approx(5.0)
     assert rms["verdict"] == "within search noise"

@@ -24,6 +24,8 @@ Modules
     The held-out validation.
 :mod:`fosmc.experiments.drive.verdicts`
     The paper's Case 2 claims and the practitioner's comparisons, on the real drive.
+:mod:`fosmc.experiments.drive.noise`
+    The verdicts' search-noise margins.
 :mod:`fosmc.experiments.drive.recommend`
     Each rule's recommended controller, and a configuration in words.
 :mod:`fosmc.experiments.drive.report`

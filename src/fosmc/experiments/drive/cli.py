@@ -190,10 +190,10 @@ def validate_main(args: argparse.Namespace) -> int:
     from ..._io import atomic_write_text, check_output_dir
     from .figure import fronts_figure
     from .heldout import SEEDS, VARIANTS, Config, baselines, validate
+    from .noise import with_noise
     from .report import page
     from .summary import load_fronts, load_heldout, shipped_repeats
     from .trial import DriveSettings
-    from .verdicts import with_noise
 
     _positive("seeds", args.seeds, 1)
     data = load_fronts(args.fronts)
