@@ -108,3 +108,19 @@ def test_every_option_of_drive_tune_reaches_the_settings():
     assert (st.trials, st.seeds, st.population, st.seed) == (7, 3, 4, 5)
     quick = settings(build_parser().parse_args(["drive", "tune", "--quick", "--seed", "2"]))
     assert (quick.trials, quick.seed, quick.horizon) == (12, 2, 3.0)
+
+
+def test_an_output_folder_that_is_a_link_or_another_commands_is_refused(tmp_path):
+    real = tmp_path / "real"
+    real.mkdir()
+    link = tmp_path / "link"
+    link.symlink_to(real, target_is_directory=True)
+    r = _fosmc("drive", "tune", "--quick", "--out", str(link), cwd=tmp_path)
+    assert r.returncode != 0 and "symbolic link" in r.stderr
+    assert not any(real.iterdir())
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "drive_fronts.json").write_text("{}")  # its output, without its record
+    r = _fosmc("drive", "tune", "--quick", "--out", str(other), cwd=tmp_path)
+    assert r.returncode != 0 and "no drive-search.json" in r.stderr, r.stderr
+    assert sorted(p.name for p in other.iterdir()) == ["drive_fronts.json"]
