@@ -2,7 +2,7 @@
 
 from pathlib import Path
 
-from fosmc.experiments.drive import fronts, report, summary
+from fosmc.experiments.drive import fronts, noise, report, summary
 from fosmc.experiments.drive.heldout import VARIANTS
 from fosmc.experiments.drive.space import CONTROLLERS
 
@@ -40,6 +40,18 @@ def test_the_shipped_held_out_rows_are_fresh_seeds_of_every_chosen_configuration
 
 def test_the_deploy_page_is_made_of_the_shipped_data():
     data, held = summary.load_fronts(), summary.load_heldout()
+    repeats = summary.shipped_repeats()
+    assert [r["provenance"]["settings"]["seed"] for r in repeats] == [1]
+    data["verdicts"] = noise.with_noise(data["verdicts"], [data, *repeats])
     want = report.page(data, held["rows"], held["seeds"], COMMAND)
     got = (ROOT / "docs" / "deploy.md").read_text(encoding="utf-8")
     assert got == want, "docs/deploy.md is stale: run fosmc drive validate and copy deploy.md"
+
+
+def test_the_repeat_differs_only_in_its_seed():
+    a, (b,) = summary.load_fronts(), summary.shipped_repeats()
+    sa, sb = a["provenance"]["settings"], b["provenance"]["settings"]
+    assert {k for k in sa if sa[k] != sb[k]} == {"seed"}
+    assert a["provenance"]["spaces"] == b["provenance"]["spaces"]
+    # another seed, another search: its fronts are not the first one's
+    assert a["controllers"]["STA"]["front"] != b["controllers"]["STA"]["front"]
