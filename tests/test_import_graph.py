@@ -49,6 +49,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
         "_extras",
         "_progress",
         "_numba_env",
+        "_numba_inline",
         "_lane_math",
         "_lowpass",
     ),

@@ -8,6 +8,9 @@ one compiled call), and the subpackages
 
 # First: numba's environment (NUMBA_NUM_THREADS, cache folders), before numba compiles a kernel.
 from . import _numba_env  # noqa: F401, I001
+
+# Then numba's IR inliner without its copies of a fresh IR (half a loop's compile; see there).
+from . import _numba_inline  # noqa: F401
 from . import control, fractional, metrics, robots, scenarios, theory
 from ._extras import MissingExtraError
 from .sim import Bounds, Drive, Sensor, SimulationDiverged, SimulationResult, load

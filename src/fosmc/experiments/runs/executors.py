@@ -328,25 +328,29 @@ def _map_dask(fn: Callable, tasks: Sequence[tuple], done: Callable[[Any], None],
         # that a Ctrl-C never lands inside Dask's own synchronisation
         for _f, result in distributed.as_completed(futs, with_results=True):
             done(result)
-    except BaseException:
+    except BaseException as exc:
         with cleanup_shielded():
             for name in ("distributed", "tornado"):  # its complaints about the tasks cut short
                 logging.getLogger(name).setLevel(logging.CRITICAL)
             if cluster is None and client is not None:  # a remote cluster drops them
                 with contextlib.suppress(Exception):
                     client.cancel(futs)
-            _close_dask(client, cluster)
+            # a Ctrl-C or a SIGTERM: be quick; a task's error: close as on success
+            _close_dask(client, cluster, timeout=60 if isinstance(exc, Exception) else 2)
         raise
-    _close_dask(client, cluster)
+    # Done: wait for the cluster to close. On a busy machine 2 s was not always enough, and a
+    # cluster left half-closed warned (ResourceWarning) when it was collected, later, in
+    # whatever code then ran (seen in a test run beside other work, 2026-12-25).
+    _close_dask(client, cluster, timeout=60)
 
 
-def _close_dask(client: Any, cluster: Any) -> None:
+def _close_dask(client: Any, cluster: Any, timeout: float) -> None:
     if client is not None:
         with contextlib.suppress(Exception):
-            client.close(timeout=2)
+            client.close(timeout=timeout)
     if cluster is not None:
         with contextlib.suppress(Exception):
-            cluster.close(timeout=2)
+            cluster.close(timeout=timeout)
 
 
 def map_tasks(fn: Callable, tasks: Sequence[tuple], done: Callable[[Any], None], *,
