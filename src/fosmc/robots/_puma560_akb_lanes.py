@@ -57,3 +57,25 @@ def akb_accel_lane(P, ln, q0, q1, q2, v0, v1, v2, f0, f1, f2):
     w0, w1, w2 = coriolis_torque_trig(s2, c2, s3, c3, s23, c23, (v0, v1, v2), c)
     G1, G2 = gravity_entries(s2, c2, s23, c23, c, P_GRAVITY)
     return solve3_entries(a11, a12, a13, a22, a23, a33, g0 - w0, g1 - w1 - G1, g2 - w2 - G2)
+
+
+@njit(cache=True, fastmath=_FM, inline="always")
+def akb_nominal_lane(P, ln, q0, q1, q2, v0, v1, v2):
+    """M̂(q) and ĥ(q, q̇) of the AKB PUMA (lane ``ln`` of ``P``): a 9-tuple.
+
+    The arithmetic of :func:`fosmc.robots._puma560_akb.akb_mass_bias`, the
+    nominal model of the control laws (eq. 7), in its order: (a11, a12, a13,
+    a22, a23, a33) of M̂, then ĥ = G + C q̇ + B q̇ + T_c sign(q̇), each entry
+    the gravity term, plus the Coriolis term, plus the friction.
+    """
+    c = _column(P, ln)
+    s2, c2 = sincos(q1)
+    s3, c3 = sincos(q2)
+    s23, c23 = s2 * c3 + c2 * s3, c2 * c3 - s2 * s3
+    a11, a12, a13, a22, a23, a33 = mass_matrix_entries(s2, c2, s3, c3, s23, c23, c)
+    w0, w1, w2 = coriolis_torque_trig(s2, c2, s3, c3, s23, c23, (v0, v1, v2), c)
+    G1, G2 = gravity_entries(s2, c2, s23, c23, c, P_GRAVITY)
+    h0 = (0.0 + w0) + (c[P_VISCOUS] * v0 + c[P_COULOMB] * _sign(v0))
+    h1 = (G1 + w1) + (c[P_VISCOUS + 1] * v1 + c[P_COULOMB + 1] * _sign(v1))
+    h2 = (G2 + w2) + (c[P_VISCOUS + 2] * v2 + c[P_COULOMB + 2] * _sign(v2))
+    return a11, a12, a13, a22, a23, a33, h0, h1, h2

@@ -38,12 +38,8 @@ from ._cache_files import guard_cache
 from ._cache_key import dependencies, key_of
 from ._cache_module import generated_module
 from ._generate import _WRAP  # one table of how each role is bound, for both loops
+from ._lane_bind import N_ACC, N_TRACE, N_WS, _arrays, _gains_source, _items, _sensing, lane_lines
 from .estimators.loop import no_estimator
-
-N_ACC = len(_batch_template.Accumulators._fields)
-N_WS = len(_template.Workspace._fields)
-N_TRACE = len(_batch_template.Trace._fields) - 1
-LANE_ROLES = ("fwd_lane", "ext_lane", "ref_lanes")  # the names the lane template calls
 
 
 class BatchLayout(NamedTuple):
@@ -67,35 +63,6 @@ class BatchLayout(NamedTuple):
     const_ndims: tuple
     state_ndims: tuple
     est_counts: tuple = (0, 0)
-
-
-def _sensing(layout: BatchLayout) -> str:
-    """The ``Sensing`` of run b, its estimator's arrays taken from ``bd[11]`` and ``bd[12]``."""
-
-    def tup(k: int, count: int) -> str:
-        return "(" + "".join(f"bd[{k}][{j}][b], " for j in range(count)).rstrip() + ")"
-
-    nc, nx = layout.est_counts
-    return (f"Sensing(bd[4][b], bd[5][b], bd[6][b], bd[7][b], bd[8][b], bd[10][b], "
-            f"{tup(11, nc)}, {tup(12, nx)})")  # fmt: skip
-
-
-def _arrays(name: str, lens: str, ndims: tuple) -> str:
-    parts = [f"{name}[{j}][b, :{lens}[b, {j}]]" if d == 1 else f"{name}[{j}][b]"
-             for j, d in enumerate(ndims)]  # fmt: skip
-    return "(" + "".join(p + ", " for p in parts).rstrip() + ")"
-
-
-def _gains_source(layout: BatchLayout, n_gains: int) -> str:
-    """Run b's gains in the generated driver: a row of G, or its NamedTuple."""
-    if layout.gains is None:
-        return "G[b]"
-    return "_Gains(" + ", ".join(f"G[b, {i}]" for i in range(n_gains)) + ")"
-
-
-def _items(name: str, count: int, index: str) -> str:
-    """``name[0][index], ..., name[count - 1][index]``: one run's arrays of a tuple of arrays."""
-    return ", ".join(f"{name}[{i}][{index}]" for i in range(count))
 
 
 def driver_source(layout: BatchLayout, n_gains: int) -> list[str]:
@@ -140,67 +107,6 @@ def driver_source(layout: BatchLayout, n_gains: int) -> list[str]:
         "",
         "run_batch = njit(cache={cached}, nogil=True, fastmath=FASTMATH, _nrt=False)(run_batch)",
     ]  # fmt: skip
-
-
-def _ops_line(layout: BatchLayout) -> str:
-    return (f"    ops = LawOps({_arrays('C', 'LC', layout.const_ndims)}, "
-            f"{_arrays('S', 'LS', layout.state_ndims)})")  # fmt: skip
-
-
-def lane_driver_source(layout: BatchLayout, n_gains: int) -> list[str]:
-    """The lines of ``_lane_tick`` and ``run_lanes``, the lane engine's driver of a chunk.
-
-    ``_lane_tick`` rebuilds run b's NamedTuples (as ``run_batch`` does) for
-    :func:`fosmc.sim._lane_template.lane_tick`; ``run_lanes`` runs the chunk's
-    :class:`~fosmc.sim._lane_template.Lanes` from run ``lo`` on.
-
-    Parameters
-    ----------
-    layout : BatchLayout
-        The controller's data.
-    n_gains : int
-        The number of gains (fields of ``layout.gains``).
-
-    Returns
-    -------
-    list of str
-    """
-    g, ws = _gains_source(layout, n_gains), _items("W", N_WS, "b")
-    lanes = ", ".join(f"LN[{i}]" for i in range(len(_lane_template.Lanes._fields)))
-    return [
-        "", "",
-        "def _lane_tick(bm, bd, G, C, LC, S, LS, AD, W, L, b, l, first, period):",
-        _ops_line(layout),
-        f"    ws = Workspace({ws})",
-        f"    tick = TickState(bm[1][b], {g}, ops, AD[b], ws.Mn, ws.hn, ws.cmd, ws.s, "
-        "ws.scratch, ws.meta)",
-        "    act = Actuation(bd[0][b], bd[1][b], bd[9][b])",
-        f"    sensing = {_sensing(layout)}",
-        "    lane_tick(tick, sensing, act, L, l, first, period, ws)",
-        "",
-        "",
-        "_lane_tick = njit(inline='always')(_lane_tick)",
-        "",
-        "",
-        "def run_lanes(bm, timing, win, bd, G, C, LC, S, LS, AD, TR, W, STATUS, KDIV, LN, lo):",
-        f"    L = Lanes({lanes})",
-        "    lanes_loop(bm, timing, win, bd, G, C, LC, S, LS, AD, TR, W, STATUS, KDIV, L, lo)",
-        "",
-        "",
-        "run_lanes = njit(cache={cached}, nogil=True, fastmath=FASTMATH, _nrt=False,",
-        "                 error_model='numpy')(run_lanes)",
-    ]  # fmt: skip
-
-
-# The lane template's functions: the loops over the lanes are compiled on their own, with
-# LANE_FASTMATH (contraction only, no reassociation), so that a run rounds alike in the
-# vector body and in the scalar remainder of a loop, whatever the runs around it; the
-# rest (run by run) is inlined into the driver, with the single run's FASTMATH.
-_LANE_LOOPS = (_lane_template.accel_lanes, _lane_template.rk4_lanes,
-               _lane_template.accumulate_lanes, _lane_template._flag_violations)  # fmt: skip
-_LANE_FUNCTIONS = (*_LANE_LOOPS, _lane_template.lane_tick, _lane_template._first_violation,
-                   _lane_template._stop, _lane_template._record,
-                   _lane_template.lanes_loop)  # fmt: skip
 
 
 def source(kernels: dict, layout: BatchLayout, cached: bool, twins: tuple | None = None) -> str:
@@ -250,25 +156,7 @@ def source(kernels: dict, layout: BatchLayout, cached: bool, twins: tuple | None
         lines.append(f"_{role} = {_WRAP[role]}(_k_{role})")
     n_gains = 0 if layout.gains is None else len(layout.gains._fields)
     if twins is not None:
-        lines.append("from fosmc.sim._lane_template import Lanes, WS_Q, WS_QD, WS_TAU, WS_S, "
-                     "WT_COUNT, WT_FIRST, WT_PREV, LANE_FASTMATH")  # fmt: skip
-        lines.append("from fosmc.sim._lane_rng import lane_measurement_noise")
-        for path, role in zip(twins, LANE_ROLES, strict=True):
-            module, name = path.rsplit(".", 1)
-            lines.append(f"from {module} import {name} as _{role}")
-        lines += ["", "", inspect.getsource(_template.control_tick),
-                  "_tick = njit(inline='always')(control_tick)"]  # fmt: skip
-        for f in _LANE_FUNCTIONS:
-            jit = (
-                "njit(fastmath=LANE_FASTMATH, error_model='numpy', nogil=True, _nrt=False, "
-                f"cache={cached})"
-                if f in _LANE_LOOPS
-                else "njit(inline='always')"
-            )
-            lines += ["", "", inspect.getsource(f), f"{f.__name__} = {jit}({f.__name__})"]
-        lines += [x.format(cached=cached) for x in lane_driver_source(layout, n_gains)]
-        lines.append("")
-        return "\n".join(lines)
+        return "\n".join(lines + lane_lines(layout, n_gains, cached, twins))
     for f, binding in (
         (_template.accel, "_accel = njit(inline='always')(accel)"),
         (_template.control_tick, "_tick = njit(inline='always')(control_tick)"),
@@ -297,7 +185,8 @@ def _generated(kernels: dict, layout: BatchLayout, directory: Path, twins: tuple
     src = source(kernels, layout, cached=True, twins=twins)
     modules = {_template.__name__, _batch_template.__name__, "fosmc._inline"}
     if twins is not None:
-        modules |= {_lane_template.__name__, "fosmc._lane_math", "fosmc.sim._lane_rng"}
+        modules |= {_lane_template.__name__, "fosmc._lane_math", "fosmc.sim._lane_rng",
+                    "fosmc.sim._lane_tick"}  # fmt: skip
         modules |= {path.rsplit(".", 1)[0] for path in twins}
     modules |= {k.py_func.__module__ for k in kernels.values()}
     if layout.gains is not None:
@@ -337,7 +226,9 @@ def batch_loop_for(
     layout : BatchLayout
         The controller's gains class and arrays.
     twins : tuple of str, optional
-        The lane twins of ``fwd``, ``ext`` and ``ref``: the lane engine's driver.
+        The lane twins of ``fwd``, ``ext`` and ``ref``: the lane engine's driver;
+        then, for its vectorised tick, those of ``law`` and ``nominal``
+        (:func:`fosmc.sim._lane_tick.tick_twins`).
     est : numba dispatcher, optional
         The sensor's estimator's tick kernel; default none.
 

@@ -21,6 +21,7 @@ from . import _lane_kernels
 from ._batch_bind import compile_lanes
 from ._lane_rng import MT_N, mt_seed
 from ._lane_template import WT_COUNT, WT_FIRST, WT_PREV, Lanes
+from ._lane_tick import tick_lanes_of
 
 __all__ = ["ENGINES", "LANE_CHUNK", "LANE_STEPS_PER_CALL", "lane_chunks", "lane_twins",
            "lanes_back", "lanes_of", "run_lanes"]  # fmt: skip
@@ -100,17 +101,27 @@ def lanes_back(L: Lanes, acc: tuple, lo: int, hi: int) -> None:
     tprev[lo:hi] = L.wt[:, WT_PREV]
 
 
-def run_lanes(run, args: tuple, acc: tuple, slots: np.ndarray, chunks: list, threads: int):
-    """Run the lane engine's chunks on ``threads`` threads (compiled once, first)."""
+def run_lanes(run, args: tuple, acc: tuple, slots: np.ndarray, chunks: list, threads: int,
+              vectorised: bool = False):  # fmt: skip
+    """Run the lane engine's chunks on ``threads`` threads (compiled once, first).
+
+    ``vectorised``: the driver's control tick is the vectorised one
+    (:mod:`fosmc.sim._lane_tick`), whose arrays are packed per chunk.
+    """
     bm, bd = args[0], args[3]
 
-    def one(lo: int, hi: int) -> None:
+    def arrays(lo: int, hi: int) -> tuple:
         L = lanes_of(bm, bd, slots, lo, hi)
-        run(*args, tuple(L), lo)
+        T, SO = tick_lanes_of(bm, bd, *args[4:10], lo, hi, vectorised)
+        return L, (tuple(L), tuple(T), tuple(SO), lo)
+
+    def one(lo: int, hi: int) -> None:
+        L, chunk = arrays(lo, hi)
+        run(*args, *chunk)
         lanes_back(L, acc, lo, hi)
 
     lo, hi = chunks[0]
-    compile_lanes(run, (*args, tuple(lanes_of(bm, bd, slots, lo, hi)), lo))
+    compile_lanes(run, (*args, *arrays(lo, hi)[1]))
     if threads == 1 or len(chunks) == 1:
         for lo, hi in chunks:
             one(lo, hi)

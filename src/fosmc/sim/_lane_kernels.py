@@ -22,7 +22,13 @@ repeats in the same order (only the sines and cosines differ, within 2 ulp):
 
 :data:`LANE_TWINS` maps a scalar kernel's qualified name to its twin's (a
 dotted path, which the generated lane driver imports); a batch whose
-kernels all have twins runs on the lane engine.
+kernels all have twins runs on the lane engine. Its control tick is
+vectorised too where the law and the nominal model have twins
+(:mod:`fosmc.sim._lane_tick`): ``akb_nominal_lane`` for the AKB PUMA's
+``akb_mass_bias``, and ``fosmc_lanes`` and ``afosmc_lanes``
+(:mod:`fosmc.control._fosmc_law_lanes`) for FoFxNTSM's and AFoFxNTSM's SOE
+laws; the registry names them by path only, as the generated driver imports
+them (the controllers stand above the simulator).
 """
 
 from __future__ import annotations
@@ -37,6 +43,11 @@ LANE_TWINS = {
     "fosmc.scenarios.paper_external": f"{__name__}.paper_external_lane",
     "fosmc.scenarios.no_external": f"{__name__}.no_external_lane",
     "fosmc.scenarios.sinusoid_reference": f"{__name__}.sinusoid_reference_lanes",
+    # the vectorised control tick's (fosmc.sim._lane_tick): the nominal model, the laws
+    "fosmc.robots._puma560_akb.akb_mass_bias":
+        "fosmc.robots._puma560_akb_lanes.akb_nominal_lane",
+    "fosmc.control._fosmc_law.afosmc_law_soe": "fosmc.control._fosmc_law_lanes.afosmc_lanes",
+    "fosmc.control._fosmc_law.fosmc_law_soe": "fosmc.control._fosmc_law_lanes.fosmc_lanes",
 }  # fmt: skip
 
 

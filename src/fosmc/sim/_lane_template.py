@@ -9,10 +9,12 @@ array (rows, W), the run last, and every loop over the runs calls only the
 lane kernels of :mod:`fosmc.sim._lane_kernels` (arithmetic only, sines by
 :func:`fosmc._lane_math.sincos`), so that LLVM vectorises it: 8 runs an
 instruction with AVX-512, 4 with AVX2. The metrics are accumulated the same
-way (:func:`accumulate_lanes`). What is not vectorised is done run by run,
-as :func:`run_one` does it, with the same code: the control tick
-(measurement, the law through the inlined ``control_tick``, saturation,
-delay), the divergence checks of a run that failed, and the traces.
+way (:func:`accumulate_lanes`), and so is the control tick of the laws
+whose twins exist (:mod:`fosmc.sim._lane_tick`). What is not vectorised is
+done run by run, as :func:`run_one` does it, with the same code: the control
+tick of every other law (measurement, the law through the inlined
+``control_tick``, saturation, delay), the divergence checks of a run that
+failed, and the traces.
 
 The order of every operation is ``run_one``'s, so a run of the lane engine
 differs from :func:`fosmc.simulate` only by the sines and cosines (within 2
@@ -31,9 +33,12 @@ Each run draws its measurement noise from a generator of its own
 (:mod:`fosmc.sim._lane_rng`), the stream numba's generator gives ``run_one``
 for the same seed, to the bit.
 
-Names bound by :mod:`fosmc.sim._batch_bind`: ``_fwd_lane``, ``_ext_lane``,
+Names bound by :mod:`fosmc.sim._lane_bind`: ``_fwd_lane``, ``_ext_lane``,
 ``_ref_lanes`` (the twins), ``_tick`` (the single run's tick) and
-``_lane_tick`` (which builds a run's NamedTuples for :func:`lane_tick`).
+``_ticks``, the control tick of every live lane: run by run, through
+``_lane_tick`` (which builds a run's NamedTuples for :func:`lane_tick`), or,
+for a law and a nominal model with lane twins, vectorised
+(:mod:`fosmc.sim._lane_tick`, its arrays ``T`` and ``SO``).
 """
 
 from __future__ import annotations
@@ -46,7 +51,7 @@ from ._batch_template import SAT_TOL, STARTUP, STEADY
 from ._template import NONFINITE, OK, Q_BOUND, TAU_BOUND
 from .actuator import saturate
 
-_fwd_lane = _ext_lane = _ref_lanes = _tick = _lane_tick = lane_measurement_noise = None
+_fwd_lane = _ext_lane = _ref_lanes = _tick = _ticks = lane_measurement_noise = None
 # The flags of the loops over the lanes: none, so that LLVM rounds a lane alike in a loop's
 # vector body and in its scalar remainder. Reassociation reorders the two differently, and so
 # does contraction: with FMA allowed, a run alone and the same run in a batch of 11 differed
@@ -281,7 +286,7 @@ def _record(L, ln, b, k, t, TR, W):
         TR[4][j, k, i], TR[5][j, k, i] = L.TAU[i, ln], W[WS_S][b, i]
 
 
-def lanes_loop(bm, timing, win, bd, G, C, LC, S, LS, AD, TR, W, STATUS, KDIV, L, lo):
+def lanes_loop(bm, timing, win, bd, G, C, LC, S, LS, AD, TR, W, STATUS, KDIV, L, T, SO, lo):
     """Simulate the chunk's lanes (runs lo, lo + 1, ...) to the end or their divergence."""
     n, nl = L.Q.shape[0], L.Q.shape[1]
     dt, ratio, n_steps = timing.dt, timing.ratio, timing.n_steps
@@ -294,9 +299,7 @@ def lanes_loop(bm, timing, win, bd, G, C, LC, S, LS, AD, TR, W, STATUS, KDIV, L,
         wait -= 1
         if wait < 0 and k < n_steps:
             wait = ratio - 1
-            for ln in range(nl):
-                if L.alive[ln]:
-                    _lane_tick(bm, bd, G, C, LC, S, LS, AD, W, L, lo + ln, ln, first, period)
+            _ticks(bm, bd, G, C, LC, S, LS, AD, W, L, T, SO, lo, first, period)
             first = False
         for ln in range(nl):
             if L.traced[ln] >= 0 and L.alive[ln]:

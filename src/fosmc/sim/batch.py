@@ -64,6 +64,7 @@ from . import _template as tpl
 from ._batch_bind import BatchLayout, batch_loop_for
 from ._batch_pack import estimator_arrays, law_arrays, stack
 from ._lane_batch import ENGINES, lane_chunks, lane_twins, run_lanes
+from ._lane_tick import tick_twins
 from .batch_result import BatchResult, finish
 from .bounds import Bounds
 from .closed_loop import ClosedLoop, Drive, check_periods, closed_loop
@@ -362,6 +363,8 @@ def simulate_batch(
             if engine == "lanes":
                 raise ValueError(f"this batch cannot run on the lane engine: {twins}")
             twins = None
+        else:  # the control tick vectorised too, where the law and nominal model have twins
+            twins += tick_twins(cks[0].law, kernels[0][2], layout, (C, LC), n) or ()
     run = batch_loop_for(pk.forward_dynamics(), cks[0].law, kernels[0][2], pk.mass_bias,
                          first.scenario.reference, first.scenario.external, layout,
                          twins, est)  # fmt: skip
@@ -371,7 +374,8 @@ def simulate_batch(
         _spread(run, args, B, threads, n_steps)
     else:
         args = (bm, timing, win, bd, G, C, LC, S, LS, AD, tr, ws, status, kdiv)
-        run_lanes(run, args, acc, slots, lane_chunks(B, threads, n_steps), threads)
+        run_lanes(run, args, acc, slots, lane_chunks(B, threads, n_steps), threads,
+                  len(twins) > 3)  # fmt: skip
     traces = {}
     for j, b in enumerate(trace):
         if status[b] == tpl.OK:
