@@ -22,6 +22,8 @@ from pathlib import Path
 
 import pytest
 
+from tests._tiers import slow_unless
+
 ROOT = Path(__file__).resolve().parents[1]
 TUTORIALS = ROOT / "examples" / "tutorials"
 PAGES = ROOT / "docs" / "tutorials"
@@ -65,7 +67,8 @@ def test_every_tutorial_is_checked_and_run_by_run_all():
     assert sorted(run_all.TUTORIALS) == _scripts() == sorted(EXPECTED)
 
 
-@pytest.mark.parametrize("name", _scripts())
+# real_drive's quick search (two controllers, two seeds) is 35-45 s: in .ci/run's slow step
+@pytest.mark.parametrize("name", slow_unless(_scripts(), keep=set(_scripts()) - {"real_drive"}))
 def test_tutorial_runs_quick(name, tmp_path):
     env = {**os.environ, "FOSMC_TUTORIAL_QUICK": "1", "MPLBACKEND": "Agg"}
     proc = subprocess.run(

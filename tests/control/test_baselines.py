@@ -8,6 +8,7 @@ import pytest
 import fosmc
 from fosmc import control, metrics, robots, scenarios
 from fosmc.experiments import compare, write_comparison
+from tests._tiers import every_controller
 
 ROBOT = robots.Puma560()
 ALL = [
@@ -20,7 +21,7 @@ def test_registry_lists_every_controller():
     assert control.available() == sorted(ALL)
 
 
-@pytest.mark.parametrize("name", ALL)
+@pytest.mark.parametrize("name", every_controller(ALL))
 def test_every_controller_tracks_the_nominal_plant(name):
     """Case 1, 6 s: RMS below 0.2 rad per joint, and |ε| < 2e-2 rad after 3 s.
     (Measured: the worst RMS is SMC's joint 3, 0.163 rad over 6 s, from the 0.8 rad

@@ -7,6 +7,7 @@ from numba import njit
 import fosmc
 from fosmc import control, robots, scenarios
 from fosmc.control.runtime import Runtime, Snapshot
+from tests._tiers import every_controller
 
 ROBOT = robots.Puma560()
 
@@ -143,7 +144,7 @@ def test_snapshot_and_restore_resume_bit_for_bit():
         other.restore(snap)
 
 
-@pytest.mark.parametrize("name", control.available())
+@pytest.mark.parametrize("name", every_controller(control.available()))
 def test_every_registered_controller_has_a_runtime_that_steps(name):
     rt = control.get(name).paper().runtime(ROBOT, control_dt=1e-3, horizon=1.0)
     out = np.empty(3)

@@ -5,6 +5,7 @@ import pytest
 
 import fosmc
 from fosmc import control, metrics, robots, scenarios
+from tests._tiers import every_controller
 
 pin = pytest.importorskip("pinocchio")
 
@@ -138,7 +139,7 @@ def test_unknown_joint_name(tmp_path):
     assert ok.n_dof == 1 and ok.joint_names == ["j1"]
 
 
-@pytest.mark.parametrize("name", control.available())
+@pytest.mark.parametrize("name", every_controller(control.available()))
 def test_every_controller_runs_on_a_six_dof_arm(name):
     """No controller assumes 3 joints. On the UR5 (1 s of a joint sinusoid) all
     but ATDENTSM track at their PUMA gains: RMS < 0.05 rad. ATDENTSM runs with a

@@ -56,7 +56,9 @@ def test_horizon_not_a_multiple_of_dt():
 
 def test_horizon_that_is_a_multiple_up_to_rounding_is_accepted(monkeypatch):
     monkeypatch.undo()  # this one runs
-    res = sim(scenario=SC.replace(horizon=0.3), dt=1e-4)  # 0.3 / 1e-4 = 2999.9999999999995
+    # the paper's law: the loop the suite compiles most, most likely in the cache already
+    res = sim(controller=control.AFoFxNTSM.paper(), scenario=SC.replace(horizon=0.3), dt=1e-4)
+    # 0.3 / 1e-4 = 2999.9999999999995
     assert res.time.size == 3001
 
 

@@ -53,7 +53,7 @@ def allocating_disturbance(t, q, qd, p, out):
 def test_user_disturbance_that_allocates_equals_the_builtin_one():
     builtin = SC.replace(external_params=np.array([0.0, 1.0]))  # τ_d only
     user = builtin.replace(external=allocating_disturbance)
-    c = control.AFoFxNTSM.paper()
+    c = control.ComputedTorquePD()  # the least a loop inlines: the user's loop compiles faster
     a = fosmc.simulate(robots.Puma560(), c, builtin, control_dt=1e-3)
     b = fosmc.simulate(robots.Puma560(), c, user, control_dt=1e-3)
     np.testing.assert_allclose(b.q, a.q, rtol=0, atol=1e-10)
@@ -79,7 +79,7 @@ class _AllocatingPuma(robots.Puma560):
 
 def test_user_robot_kernel_that_allocates_equals_the_builtin_one():
     """Plant (through the generic forward dynamics) and nominal model both allocate."""
-    c = control.AFoFxNTSM.paper()
+    c = control.ComputedTorquePD()  # as above
     a = fosmc.simulate(_GenericPuma(), c, SC, control_dt=1e-3)
     b = fosmc.simulate(_AllocatingPuma(), c, SC, control_dt=1e-3)
     np.testing.assert_allclose(b.q, a.q, rtol=0, atol=1e-10)

@@ -14,6 +14,7 @@ from fosmc.experiments.realism.sources import (
 )
 from fosmc.experiments.realism.startup import blended_scenario
 from fosmc.robots import Puma560
+from tests._tiers import every_controller
 
 CTRL = control.AFoFxNTSM.paper()
 
@@ -99,7 +100,7 @@ def test_disturbance_scales_both_cases():
         == [0.0, 0.0]  # fmt: skip
 
 
-@pytest.mark.parametrize("name", ["AFoFxNTSM", "ATDENTSM"])
+@pytest.mark.parametrize("name", every_controller(["AFoFxNTSM", "ATDENTSM"]))
 def test_the_blended_start_removes_the_t0_spike(name):
     ctrl = control.get(name).paper()
     _, plain = run("ideal", horizon=1.5, ctrl=ctrl)

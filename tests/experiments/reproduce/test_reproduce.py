@@ -145,6 +145,7 @@ def test_pareto_and_readings_tables(quick_run):
     assert {r["initial"] for r in rd} == set(readings.INITIAL)
 
 
+@pytest.mark.slow  # a second quick reproduction (the fixture's is the first): in .ci/run
 def test_cli_quick(tmp_path, capsys):
     assert main(["reproduce", "--quick", "--quiet", "--out", str(tmp_path / "r")]) == 0
     out = capsys.readouterr().out
