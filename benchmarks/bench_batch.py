@@ -42,7 +42,9 @@ import numpy as np
 import fosmc
 from fosmc import control, robots, scenarios
 from fosmc.sim._batch_bind import BatchLayout, batch_loop_for
+from fosmc.sim._batch_pack import law_arrays
 from fosmc.sim._lane_batch import lane_twins
+from fosmc.sim._lane_tick import tick_twins
 
 ROBOT = robots.Puma560()
 CTRL = control.AFoFxNTSM.paper()
@@ -146,10 +148,12 @@ def vectorised() -> None:
     kernels = (pk.forward_dynamics(), ck.law, pk.mass_bias, pk.mass_bias, sc.reference,
                sc.external)  # fmt: skip
     layout = BatchLayout(type(ck.gains), (1, 1, 1), (1, 1, 1))
-    twins = lane_twins(kernels, sc, 3)
+    C, LC, _ = law_arrays("ops.const", [ck.ops.const])
+    twins = lane_twins(kernels, sc, 3) + tick_twins(ck.law, pk.mass_bias, layout, (C, LC), 3)
     lanes = batch_loop_for(*kernels, layout, twins)
     g = lanes.py_func.__globals__
-    for name in ("accel_lanes", "rk4_lanes", "accumulate_lanes"):
+    for name in ("accel_lanes", "rk4_lanes", "accumulate_lanes", "sense_lanes",
+                 "nominal_lanes", "law_lanes", "actuate_lanes"):  # fmt: skip
         d = g[name]
         print(f"lane engine {name}: {_packed(d.inspect_asm(d.signatures[0]))}")
     run = batch_loop_for(*kernels, layout, None)

@@ -1,4 +1,4 @@
-"""The lane twin of the AKB PUMA 560's forward dynamics, for the batch engine's lane engine.
+"""The lane twins of the AKB PUMA 560's forward dynamics and nominal model (the lane engine).
 
 :func:`akb_accel_lane` repeats the arithmetic of
 :func:`fosmc.robots._puma560_akb.akb_forward_dynamics` (friction, then
@@ -8,6 +8,10 @@ sines of :func:`fosmc._lane_math.sincos`, so that a loop over the lanes
 vectorises (:mod:`fosmc.sim._lane_template`; the registry of twins is
 :data:`fosmc.sim._lane_kernels.LANE_TWINS`). It never raises: where the
 kernel raises (M not positive definite) it returns ``ok`` False.
+
+:func:`akb_nominal_lane` is the twin of :func:`fosmc.robots._puma560_akb.akb_mass_bias`,
+the nominal model M̂(q), ĥ(q, q̇) the control laws read (eq. 7), for the lane
+engine's vectorised control tick (:mod:`fosmc.sim._lane_tick`).
 """
 
 from __future__ import annotations

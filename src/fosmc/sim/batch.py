@@ -20,11 +20,14 @@ Two engines run a batch (``engine``):
   runs integrated together with the run innermost, so that LLVM vectorises
   the plant, the reference and the metrics across them (sines by
   :func:`fosmc._lane_math.sincos`; each run's noise from a generator of its
-  own that draws numba's stream for its seed, :mod:`fosmc.sim._lane_rng`). It
-  equals :func:`fosmc.simulate` to rounding: over 20 s of Case 2 at the
-  paper's gains, AFoFxNTSM's metrics to 1.0e-11 relative, FoFxNTSM's to
-  1.1e-11; a law that chatters hard (ATDENTSM's paper gains, in its start-up)
-  amplifies the rounding, as it amplifies the difference between two CPU
+  own that draws numba's stream for its seed, :mod:`fosmc.sim._lane_rng`),
+  and the control tick too for FoFxNTSM's and AFoFxNTSM's SOE laws on the
+  AKB nominal model (:mod:`fosmc.sim._lane_tick`; other laws tick run by
+  run). It equals :func:`fosmc.simulate` to rounding: over 20 s of Case 2 at
+  the paper's gains, AFoFxNTSM's metrics to 1.0e-11 relative, FoFxNTSM's to
+  1.1e-11 (control_dt = 1e-3; at 1e-4, 5.1e-14 and 7.3e-12); a law that
+  chatters hard (ATDENTSM's paper gains, in its start-up) amplifies the
+  rounding, as it amplifies the difference between two CPU
   targets (``docs/speed.md``). The tests bound it at 1e-9 of a trajectory's
   scale and 1e-8 relative for the metrics (``tests/sim/test_lane_engine.py``).
 - **one run at a time** (:mod:`fosmc.sim._batch_template`), for everything
