@@ -150,13 +150,13 @@ def vectorised() -> None:
     layout = BatchLayout(type(ck.gains), (1, 1, 1), (1, 1, 1))
     C, LC, _ = law_arrays("ops.const", [ck.ops.const])
     twins = lane_twins(kernels, sc, 3) + tick_twins(ck.law, pk.mass_bias, layout, (C, LC), 3)
-    lanes = batch_loop_for(*kernels, layout, twins)
+    lanes = batch_loop_for(*kernels, layout, twins, None)  # as simulate_batch binds it
     g = lanes.py_func.__globals__
     for name in ("accel_lanes", "rk4_lanes", "accumulate_lanes", "sense_lanes",
                  "nominal_lanes", "law_lanes", "actuate_lanes"):  # fmt: skip
         d = g[name]
         print(f"lane engine {name}: {_packed(d.inspect_asm(d.signatures[0]))}")
-    run = batch_loop_for(*kernels, layout, None)
+    run = batch_loop_for(*kernels, layout, None, None)
     print(f"one run at a time, run_batch: {_packed(run.inspect_asm(run.signatures[0]))}")
 
 
