@@ -9,7 +9,7 @@ one compiled call), and the subpackages
 # First: numba's environment (NUMBA_NUM_THREADS, cache folders), before numba compiles a kernel.
 from . import _numba_env  # noqa: F401, I001
 
-# Then numba's IR inliner without its copies of a fresh IR (half a loop's compile; see there).
+# Then numba's IR inliner without its copies of a fresh IR (a third of a loop's compile).
 from . import _numba_inline  # noqa: F401
 from . import control, fractional, metrics, robots, scenarios, theory
 from ._extras import MissingExtraError

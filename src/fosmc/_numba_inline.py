@@ -1,4 +1,4 @@
-"""numba's IR-level inliner without its two copies of each freshly built callee (about 2x faster).
+"""numba's IR-level inliner without its two copies of each fresh callee IR (a third off a compile).
 
 fosmc's loops are one compiled function each: the law, the nominal model and
 the plant are inlined into the loop at numba-IR level (``inline="always"``,
